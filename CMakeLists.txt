@@ -30,6 +30,8 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(OpenSSL REQUIRED)  # SHA-256 checksums for provenance
+# Demonstrations as MRPT rawlogs (capture/src/rawlog.cpp); imported targets mrpt::<component>.
+find_package(MRPT 2.5 REQUIRED COMPONENTS obs io serialization poses)
 
 # Warnings for our own targets only (dependency headers are included as SYSTEM).
 function(dexpbd_warnings target)

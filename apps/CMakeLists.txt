@@ -4,6 +4,10 @@ add_library(dexpbd_app STATIC
   src/cmd_info.cpp
   src/cmd_check.cpp
   src/cmd_ik.cpp
+  src/progress.cpp
+  src/cmd_import.cpp
+  src/cmd_synth.cpp
+  src/cmd_rawlog.cpp
 )
 add_library(dexpbd::app ALIAS dexpbd_app)
 target_include_directories(dexpbd_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

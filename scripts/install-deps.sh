@@ -14,6 +14,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev  # tests
   libbenchmark-dev         # bench/
   libssl-dev               # SHA-256 of source files (provenance)
+  libmrpt-dev              # MRPT rawlog export/import of demonstrations
 )
 
 missing=()

@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
   dexpbd::app::register_info(app, body);
   dexpbd::app::register_check(app, body);
   dexpbd::app::register_ik(app, body);
+  dexpbd::app::register_import(app, body);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

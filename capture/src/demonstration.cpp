@@ -322,6 +322,10 @@ OrderedJson demonstration_json(const Demonstration& d) {
   } else {
     j["table"] = nullptr;
   }
+  j["obstacles"] = OrderedJson::array();
+  for (const core::SceneObstacle& o : d.obstacles) {
+    j["obstacles"].push_back(OrderedJson(core::obstacle_to_json(o)));
+  }
   j["contacts"] = OrderedJson::array();
   for (const ContactSample& c : d.contacts) j["contacts"].push_back(contact_json(c));
   j["provenance"] = OrderedJson::array();
@@ -623,7 +627,7 @@ core::SceneTable read_table(const Reader& r, const Json& j) {
 Demonstration read_demonstration(const Reader& r, const Json& j) {
   r.object(j, "",
            {"schema_version", "name", "task", "rate_hz", "t", "hands", "objects", "table",
-            "contacts", "provenance", "import_report"},
+            "obstacles", "contacts", "provenance", "import_report"},
            {"schema_version", "name", "task", "rate_hz", "t", "hands", "objects"});
   const Json& version = j["schema_version"];
   if (!version.is_number_integer() || version.get<std::int64_t>() != kDemonstrationSchemaVersion) {
@@ -648,6 +652,13 @@ Demonstration read_demonstration(const Reader& r, const Json& j) {
   }
   if (const auto it = j.find("table"); it != j.end() && !it->is_null()) {
     d.table = read_table(r, *it);
+  }
+  if (j.contains("obstacles")) {
+    const Json& obstacles = r.array(j, "", "obstacles");
+    for (std::size_t i = 0; i < obstacles.size(); ++i) {
+      d.obstacles.push_back(
+          core::obstacle_from_json(obstacles[i], r.file(), indexed("obstacles", i)));
+    }
   }
   if (j.contains("contacts")) {
     const Json& contacts = r.array(j, "", "contacts");
@@ -740,6 +751,14 @@ void validate(const Demonstration& demo, const std::string& where) {
     if (!names.insert(demo.objects[i].name).second) {
       c.fail(indexed("objects", i) + ".name",
              "duplicate object name '" + demo.objects[i].name + "'");
+    }
+  }
+  for (std::size_t i = 0; i < demo.obstacles.size(); ++i) {
+    const core::SceneObstacle& o = demo.obstacles[i];
+    c.pose(o.X_WO, indexed("obstacles", i) + ".X_WO");
+    if (o.name.empty() || o.name == "table" || !names.insert(o.name).second) {
+      c.fail(indexed("obstacles", i) + ".name",
+             "obstacle name '" + o.name + "' is empty, 'table' or already an object/obstacle name");
     }
   }
   if (demo.table) {

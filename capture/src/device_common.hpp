@@ -36,6 +36,8 @@ class RecordReader {
 
   /// "<file>:<line>"
   std::string where() const;
+  /// 1-based number of the current line.
+  int line() const { return line_; }
   /// A bad record: strict -> InputError(where(), what); lenient -> counted as rejected.
   void reject(const std::string& what);
   /// A record accepted after a repair (both modes): counted, message kept.

@@ -1,5 +1,7 @@
 #include "dexpbd/capture/dexmv.hpp"
 
+#include "dexpbd/capture/contacts.hpp"
+
 #include <Eigen/SVD>
 #include <algorithm>
 #include <array>
@@ -208,81 +210,6 @@ std::vector<Segment> finger_segments() {
   return segments;
 }
 
-// Closest point to p on the segment [a, b].
-Eigen::Vector3d closest_on_segment(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
-                                   const Eigen::Vector3d& p) {
-  const Eigen::Vector3d ab = b - a;
-  const double l2 = ab.squaredNorm();
-  const double s = l2 > 0.0 ? std::clamp((p - a).dot(ab) / l2, 0.0, 1.0) : 0.0;
-  return a + s * ab;
-}
-
-// Distance between a capsule from p0 to p1 (world) and the object's full mesh (a BVH: the exact
-// scan surface; the object's four V-HACD pieces bulge up to ~1 cm beyond it, which would put
-// every grasping fingertip inside the bottle). Fills a ContactSample when closer than the
-// threshold.
-//
-// The query runs in the object frame O with the mesh at the identity: the mesh-side witness
-// point FCL reports is then in O whichever frame FCL means, whereas for a posed mesh the
-// capsule–mesh witness points came back inconsistent with the distance (|p_A - p_B| of several
-// centimetres for millimetre distances). The capsule-side point of a separated pair follows
-// exactly from the mesh point: the capsule's surface point towards it.
-std::optional<ContactSample> segment_contact(const Eigen::Vector3d& p0_W,
-                                             const Eigen::Vector3d& p1_W, double radius,
-                                             const core::WorldBody& object,
-                                             const Eigen::Isometry3d& X_WO, double threshold) {
-  const Eigen::Isometry3d X_OW = X_WO.inverse();
-  const Eigen::Vector3d p0 = X_OW * p0_W, p1 = X_OW * p1_W;
-  const Eigen::Vector3d d = p1 - p0;
-  const double length = d.norm();
-  Eigen::Isometry3d X_OG = Eigen::Isometry3d::Identity();
-  if (length > 1e-9) {
-    X_OG.linear() =
-        Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), d).toRotationMatrix();
-  }
-  X_OG.translation() = 0.5 * (p0 + p1);
-  const double capsule_bound = 0.5 * length + radius;
-
-  std::optional<core::CollisionShape> capsule;
-  core::ShapeDistance best;
-  int best_piece = -1;
-  const std::vector<core::CollisionShape>& pieces = object.distance_shapes();
-  const Eigen::Isometry3d I = Eigen::Isometry3d::Identity();
-  for (int i = 0; i < static_cast<int>(pieces.size()); ++i) {
-    const core::CollisionShape& piece = pieces[static_cast<std::size_t>(i)];
-    const double gap = (piece.p_BS - X_OG.translation()).norm() - piece.radius - capsule_bound;
-    if (gap > std::min(threshold, best.distance)) continue;
-    if (!capsule) {
-      capsule = core::make_collision_shape({core::Shape::capsule(radius, length), I, "finger"});
-    }
-    const core::ShapeDistance sd = core::shape_distance(*capsule, X_OG, piece, I);
-    if (sd.distance < best.distance) {
-      best = sd;
-      best_piece = i;
-    }
-  }
-  if (best_piece < 0 || best.distance >= threshold) return std::nullopt;
-  ContactSample c;
-  c.distance = best.distance;
-  if (best.distance > 1e-9) {
-    const Eigen::Vector3d p_OB = best.p_WB;
-    const Eigen::Vector3d axis = closest_on_segment(p0, p1, p_OB);
-    const Eigen::Vector3d nhat_BA_O = (axis - p_OB).normalized();
-    c.p_WB = X_WO * p_OB;
-    c.p_WA = X_WO * (axis - radius * nhat_BA_O);
-    c.nhat_BA_W = X_WO.linear() * nhat_BA_O;
-  } else {
-    const core::ShapeContact pc =
-        core::penetration_depth(*capsule, X_OG, pieces[static_cast<std::size_t>(best_piece)], I);
-    c.nhat_BA_W = -(X_WO.linear() * pc.nhat_AB_W);
-    // Witness points: the deepest contact point -/+ half the depth along the normal.
-    const Eigen::Vector3d half = 0.5 * pc.penetration_depth * c.nhat_BA_W;
-    c.p_WA = X_WO * pc.p_W - half;
-    c.p_WB = X_WO * pc.p_W + half;
-  }
-  return c;
-}
-
 // Table frame T in C from the object at rest in its first `rest_frames` samples: origin at the
 // mean of its "bottom" frame, z along its mean long axis (O's z, up for an upright object),
 // x the camera's x projected onto the table plane.
@@ -468,7 +395,7 @@ Demonstration import_dexmv(const fs::path& dir, const DexmvImportOptions& option
   for (std::size_t k = 0; k < num; ++k) {
     for (const Segment& s : segments) {
       std::optional<ContactSample> c =
-          segment_contact(keypoint(p_W[k], chain, s.finger, s.joint),
+          capsule_body_contact(keypoint(p_W[k], chain, s.finger, s.joint),
                           keypoint(p_W[k], chain, s.finger, s.joint + 1), options.finger_radius,
                           body, track.X_WO[k], options.contact_threshold);
       if (!c) continue;

@@ -101,6 +101,7 @@ GloveLog read_glove_raw(const std::filesystem::path& path, const GloveCalibratio
     last = t;
     log.q.t.push_back(t);
     log.q.values.push_back(calibration.mapping * angle);
+    log.q.lines.push_back(reader.line());
   }
   log.report = reader.take_report();
   return log;
@@ -245,6 +246,7 @@ GloveLog read_glove_export(const std::filesystem::path& path, const ParseOptions
     last = t;
     log.q.t.push_back(t);
     log.q.values.push_back(q);
+    log.q.lines.push_back(reader.line());
   }
   log.report = reader.take_report();
   return log;

@@ -118,6 +118,7 @@ TactileLog read_tactile(const std::filesystem::path& path,
     last = t;
     log.forces.t.push_back(t);
     log.forces.values.push_back(f);
+    log.forces.lines.push_back(reader.line());
   }
   log.report = reader.take_report();
   return log;

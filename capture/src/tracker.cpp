@@ -73,6 +73,7 @@ TrackerLog read_fastrak_ascii(const std::filesystem::path& path, LengthUnit unit
     PoseStream& stream = log.X_TrackerSensor[static_cast<int>(station)];
     stream.t.push_back(t);
     stream.values.push_back(X);
+    stream.lines.push_back(reader.line());
   }
   log.report = reader.take_report();
   return log;
@@ -177,6 +178,7 @@ TrackerLog read_liberty_csv(const std::filesystem::path& path, LengthUnit unit,
     for (const auto& [s, X] : poses) {
       log.X_TrackerSensor[s].t.push_back(t);
       log.X_TrackerSensor[s].values.push_back(X);
+      log.X_TrackerSensor[s].lines.push_back(reader.line());
     }
   }
   log.report = reader.take_report();
@@ -188,6 +190,7 @@ PoseStream apply_tracker_calibration(const PoseStream& X_TrackerSensor,
                                      const Eigen::Isometry3d& X_SensorWrist) {
   PoseStream X_TableWrist;
   X_TableWrist.t = X_TrackerSensor.t;
+  X_TableWrist.lines = X_TrackerSensor.lines;
   X_TableWrist.values.reserve(X_TrackerSensor.values.size());
   for (const Eigen::Isometry3d& X_TS : X_TrackerSensor.values) {
     X_TableWrist.values.push_back(X_TableTracker * X_TS * X_SensorWrist);

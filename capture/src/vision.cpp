@@ -73,6 +73,7 @@ VisionLog read_vision_csv(const std::filesystem::path& path, const std::set<std:
     ObjectDetections& detections = object->second;
     detections.X_CameraObject.t.push_back(t);
     detections.X_CameraObject.values.push_back(X);
+    detections.X_CameraObject.lines.push_back(reader.line());
     detections.confidence.push_back(confidence);
   }
   log.report = reader.take_report();

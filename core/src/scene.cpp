@@ -116,12 +116,12 @@ SceneRobot read_robot(const Reader& r, const Json& j) {
   return robot;
 }
 
-SceneTable read_table(const Reader& r, const Json& j) {
-  r.expect_object(j, "table", "{X_WT, size}");
-  r.known_keys(j, "table", {"X_WT", "size"});
+SceneTable read_table(const Reader& r, const Json& j, const std::string& e = "table") {
+  r.expect_object(j, e, "{X_WT, size}");
+  r.known_keys(j, e, {"X_WT", "size"});
   SceneTable table;
-  table.X_WT = r.pose(j, "table", "X_WT");
-  table.size = r.positive3(j, "table", "size", "full extents in metres");
+  table.X_WT = r.pose(j, e, "X_WT");
+  table.size = r.positive3(j, e, "size", "full extents in metres");
   return table;
 }
 
@@ -161,6 +161,31 @@ SceneObstacle read_obstacle(const Reader& r, const Json& j, const std::string& e
 }
 
 }  // namespace
+
+SceneTable table_from_json(const Json& j, const std::string& file, const std::string& element) {
+  return read_table(Reader(file), j, element);
+}
+
+SceneObstacle obstacle_from_json(const Json& j, const std::string& file,
+                                 const std::string& element) {
+  return read_obstacle(Reader(file), j, element);
+}
+
+Json table_to_json(const SceneTable& table) {
+  const Eigen::Vector3d& s = table.size;
+  return {{"X_WT", pose_to_json(table.X_WT)}, {"size", {s.x(), s.y(), s.z()}}};
+}
+
+Json obstacle_to_json(const SceneObstacle& o) {
+  Json entry = {{"name", o.name}, {"X_WO", pose_to_json(o.X_WO)}};
+  if (o.kind == SceneObstacle::Kind::kBox) {
+    entry["box"] = {o.size.x(), o.size.y(), o.size.z()};
+  } else {
+    entry["mesh"] = o.mesh.generic_string();
+    entry["scale"] = {o.mesh_scale.x(), o.mesh_scale.y(), o.mesh_scale.z()};
+  }
+  return entry;
+}
 
 Scene load_scene(const fs::path& path) {
   const Reader r(path.string());
@@ -226,26 +251,14 @@ void save_scene(const Scene& scene, const fs::path& path) {
                   {"X_WB", pose_to_json(scene.robot->X_WB)},
                   {"configuration", configuration}};
   }
-  if (scene.table) {
-    const Eigen::Vector3d& s = scene.table->size;
-    j["table"] = {{"X_WT", pose_to_json(scene.table->X_WT)}, {"size", {s.x(), s.y(), s.z()}}};
-  }
+  if (scene.table) j["table"] = table_to_json(*scene.table);
   Json objects = Json::array();
   for (const SceneObject& o : scene.objects) {
     objects.push_back({{"name", o.name}, {"object", o.object}, {"X_WO", pose_to_json(o.X_WO)}});
   }
   j["objects"] = objects;
   Json obstacles = Json::array();
-  for (const SceneObstacle& o : scene.obstacles) {
-    Json entry = {{"name", o.name}, {"X_WO", pose_to_json(o.X_WO)}};
-    if (o.kind == SceneObstacle::Kind::kBox) {
-      entry["box"] = {o.size.x(), o.size.y(), o.size.z()};
-    } else {
-      entry["mesh"] = o.mesh.generic_string();
-      entry["scale"] = {o.mesh_scale.x(), o.mesh_scale.y(), o.mesh_scale.z()};
-    }
-    obstacles.push_back(entry);
-  }
+  for (const SceneObstacle& o : scene.obstacles) obstacles.push_back(obstacle_to_json(o));
   j["obstacles"] = obstacles;
   write_json_file_atomic(j, path);
 }

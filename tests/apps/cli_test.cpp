@@ -9,6 +9,8 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "../test_util.hpp"
+
 namespace fs = std::filesystem;
 using nlohmann::json;
 
@@ -17,22 +19,8 @@ namespace {
 const fs::path kDatasets = DEXPBD_DATASETS_DIR;
 const fs::path kScene = kDatasets / "scenes" / "table_three_objects.json";
 
-struct CommandRun {
-  int exit_code = -1;
-  std::string output;  // stdout + stderr
-};
-
-CommandRun run(const std::string& args) {
-  const std::string command = std::string(DEXPBD_BINARY) + " " + args + " 2>&1";
-  CommandRun r;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (pipe == nullptr) return r;
-  std::array<char, 4096> buffer{};
-  while (std::fgets(buffer.data(), buffer.size(), pipe) != nullptr) r.output += buffer.data();
-  const int status = pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using dexpbd::test::CommandRun;
+CommandRun run(const std::string& args) { return dexpbd::test::run_dexpbd(args); }
 
 class Cli : public ::testing::Test {
  protected:

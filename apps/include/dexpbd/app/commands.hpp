@@ -21,6 +21,9 @@ CLI::App* add_command(CLI::App& app, const std::string& name, const std::string&
 void register_info(CLI::App& app, CommandBody& slot);
 void register_check(CLI::App& app, CommandBody& slot);
 void register_ik(CLI::App& app, CommandBody& slot);
+void register_import(CLI::App& app, CommandBody& slot);
+void register_synth(CLI::App& app, CommandBody& slot);
+void register_rawlog(CLI::App& app, CommandBody& slot);
 
 /// Writes a `--report` JSON file atomically (no-op for an empty path). Every report carries
 /// {"command", "version", "status"} plus the command's fields.

@@ -84,6 +84,8 @@ struct Demonstration {
   std::vector<HandTrack> hands;
   std::vector<ObjectTrack> objects;
   std::optional<core::SceneTable> table;
+  /// Static obstacles of the environment (boxes, meshes; e.g. a fridge door's shelves).
+  std::vector<core::SceneObstacle> obstacles;
   std::vector<ContactSample> contacts;  ///< sorted by sample
   std::vector<SourceFile> provenance;
   core::Json import_report;  ///< per-device counts (read, rejected, repaired, gaps)

@@ -31,11 +31,15 @@ std::vector<double> uniform_timeline(double t_begin, double t_end, double rate_h
 struct VectorStream {
   std::vector<double> t;
   std::vector<Eigen::VectorXd> values;
+  /// 1-based line of each sample in its source file (device parsers fill it; may be empty).
+  std::vector<int> lines;
 };
 /// A timestamped pose stream (times [s] strictly increasing, one pose per time).
 struct PoseStream {
   std::vector<double> t;
   std::vector<Eigen::Isometry3d> values;
+  /// 1-based line of each sample in its source file (device parsers fill it; may be empty).
+  std::vector<int> lines;
 };
 
 template <typename T>

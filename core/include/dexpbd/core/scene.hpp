@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "dexpbd/core/json_io.hpp"
+
 namespace dexpbd::core {
 
 inline constexpr int kSceneSchemaVersion = 1;
@@ -58,5 +60,13 @@ struct Scene {
 Scene load_scene(const std::filesystem::path& path);
 /// Writes atomically. Relative paths are written as they are held.
 void save_scene(const Scene& scene, const std::filesystem::path& path);
+
+/// The scene's table and obstacle JSON forms, for other files that embed them (session files).
+/// Errors name `file` and `element` (e.g. "session.json: obstacles[1].box").
+SceneTable table_from_json(const Json& j, const std::string& file, const std::string& element);
+SceneObstacle obstacle_from_json(const Json& j, const std::string& file,
+                                 const std::string& element);
+Json table_to_json(const SceneTable& table);
+Json obstacle_to_json(const SceneObstacle& obstacle);
 
 }  // namespace dexpbd::core
