@@ -8,3 +8,5 @@ endfunction()
 
 dexpbd_bench(kinematics_bench)
 dexpbd_bench(collision_bench)
+dexpbd_bench(import_bench)
+target_link_libraries(import_bench PRIVATE dexpbd::capture)

@@ -33,8 +33,8 @@ int run_export(const RawlogArgs& args) {
   std::size_t observations = 0;
   for (const auto& [name, count] : summary.observation_counts) observations += count;
   std::printf("rawlog export: %s -> %s: %zu samples, %zu records, %zu observations\n",
-              args.input.c_str(), args.output.c_str(), demo.num_samples(),
-              summary.records.size(), observations);
+              args.input.c_str(), args.output.c_str(), demo.num_samples(), summary.records.size(),
+              observations);
   write_report(args.report, "rawlog export",
                {{"input", args.input},
                 {"output", args.output},
@@ -65,9 +65,9 @@ void register_rawlog(CLI::App& app, CommandBody& slot) {
   rawlog->require_subcommand(1);
 
   auto export_args = std::make_shared<RawlogArgs>();
-  CLI::App* to_rawlog = add_command(
-      *rawlog, "export", "Write a demonstration (JSON) as an MRPT rawlog (gzip)", slot,
-      [export_args]() { return run_export(*export_args); });
+  CLI::App* to_rawlog =
+      add_command(*rawlog, "export", "Write a demonstration (JSON) as an MRPT rawlog (gzip)", slot,
+                  [export_args]() { return run_export(*export_args); });
   to_rawlog->add_option("demonstration", export_args->input, "Demonstration file (demo.json)")
       ->required();
   to_rawlog->add_option("-o,--output", export_args->output, "Rawlog to write (.rawlog)")
@@ -76,8 +76,8 @@ void register_rawlog(CLI::App& app, CommandBody& slot) {
 
   auto import_args = std::make_shared<RawlogArgs>();
   CLI::App* from_rawlog = add_command(
-      *rawlog, "import", "Read a rawlog written by `rawlog export` back into a demonstration",
-      slot, [import_args]() { return run_import(*import_args); });
+      *rawlog, "import", "Read a rawlog written by `rawlog export` back into a demonstration", slot,
+      [import_args]() { return run_import(*import_args); });
   from_rawlog->add_option("rawlog", import_args->input, "Rawlog file (.rawlog)")->required();
   from_rawlog->add_option("-o,--output", import_args->output, "Demonstration to write (demo.json)")
       ->required();

@@ -14,6 +14,8 @@ int main(int argc, char** argv) {
   dexpbd::app::register_check(app, body);
   dexpbd::app::register_ik(app, body);
   dexpbd::app::register_import(app, body);
+  dexpbd::app::register_synth(app, body);
+  dexpbd::app::register_rawlog(app, body);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

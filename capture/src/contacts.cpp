@@ -50,9 +50,123 @@ Eigen::Vector3d pair_normal(const core::ShapeDistance& sd, const core::Collision
 
 }  // namespace
 
-// The query runs in the body frame B with the body at the identity: the mesh-side witness
-// point FCL reports is then in B whichever frame FCL means. The capsule-side point of a
-// separated pair follows exactly from the body point: the capsule's surface point towards it.
+namespace {
+
+// Radius of the thin capsule that stands for a capsule's axis segment [m].
+constexpr double kAxisRadius = 1e-6;
+
+// A capsule of `radius` around the segment p0-p1 (in the body frame B), posed at X_BC (axis z,
+// centred), against the body's distance shapes with the body at the identity (the mesh-side
+// witness point FCL reports is then in B whichever frame FCL means). `axis` is the same capsule
+// with radius kAxisRadius and `capsule` the full one (both at the identity of their own frames).
+//
+// The signed distance of a capsule to a surface is the distance of its axis minus its radius, so
+// one distance query of the axis (bounded by threshold + radius) answers separated and shallowly
+// penetrating pairs alike, with exact witness points: the surface point q and the capsule's
+// surface point a - radius * n towards it. Only when the axis itself reaches the surface does
+// FCL's penetration query decide.
+std::optional<ContactSample> capsule_contact_in_body(const core::CollisionShape& capsule,
+                                                     const core::CollisionShape& axis,
+                                                     const Eigen::Isometry3d& X_BC,
+                                                     const Eigen::Vector3d& p0,
+                                                     const Eigen::Vector3d& p1, double radius,
+                                                     const core::WorldBody& body,
+                                                     const Eigen::Isometry3d& X_WB,
+                                                     double threshold) {
+  const double capsule_bound = 0.5 * (p1 - p0).norm() + radius;
+  const Eigen::Vector3d centre = 0.5 * (p0 + p1);
+  const std::vector<core::CollisionShape>& pieces = body.distance_shapes();
+  const Eigen::Isometry3d I = Eigen::Isometry3d::Identity();
+  // Axis distance bound: the contact threshold plus the radius.
+  double upper = threshold + radius - kAxisRadius;
+  std::optional<core::ShapeDistance> best;
+  for (const core::CollisionShape& piece : pieces) {
+    const double gap = (piece.p_BS - centre).norm() - piece.radius - capsule_bound;
+    if (gap >= upper - radius) continue;
+    if (auto sd = core::shape_distance_below(axis, X_BC, piece, I, upper)) {
+      best = sd;
+      upper = sd->distance;
+    }
+  }
+  if (!best) return std::nullopt;
+  ContactSample c;
+  if (best->distance > 1e-7) {
+    const Eigen::Vector3d p_BQ = best->p_WB;
+    const Eigen::Vector3d on_axis = closest_on_segment(p0, p1, p_BQ);
+    const Eigen::Vector3d nhat_BA_B = (on_axis - p_BQ).normalized();
+    c.distance = (on_axis - p_BQ).norm() - radius;
+    if (c.distance >= threshold) return std::nullopt;
+    c.p_WB = X_WB * p_BQ;
+    c.p_WA = X_WB * (on_axis - radius * nhat_BA_B);
+    c.nhat_BA_W = X_WB.linear() * nhat_BA_B;
+    return c;
+  }
+  // The axis reaches the surface: deepest penetration of the full capsule.
+  core::ShapeContact deepest;
+  for (const core::CollisionShape& piece : pieces) {
+    const double gap = (piece.p_BS - centre).norm() - piece.radius - capsule_bound;
+    if (gap > 0.0) continue;
+    const core::ShapeContact pc = core::penetration_depth(capsule, X_BC, piece, I);
+    if (pc.colliding && pc.penetration_depth >= deepest.penetration_depth) deepest = pc;
+  }
+  c.distance = -deepest.penetration_depth;
+  c.nhat_BA_W = deepest.colliding ? Eigen::Vector3d(-(X_WB.linear() * deepest.nhat_AB_W))
+                                  : Eigen::Vector3d(X_WB.linear() * Eigen::Vector3d::UnitZ());
+  // Witness points: the deepest contact point -/+ half the depth along the normal.
+  const Eigen::Vector3d half = 0.5 * deepest.penetration_depth * c.nhat_BA_W;
+  c.p_WA = X_WB * deepest.p_W - half;
+  c.p_WB = X_WB * deepest.p_W + half;
+  return c;
+}
+
+// Pose (in B) of a capsule shape frame whose axis runs from p0 to p1 (in B).
+Eigen::Isometry3d capsule_frame(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1) {
+  const Eigen::Vector3d d = p1 - p0;
+  Eigen::Isometry3d X_BC = Eigen::Isometry3d::Identity();
+  if (d.norm() > 1e-9) {
+    X_BC.linear() =
+        Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), d).toRotationMatrix();
+  }
+  X_BC.translation() = 0.5 * (p0 + p1);
+  return X_BC;
+}
+
+// An object resting on (or above) the table: the distance to the table's box is the height of
+// the object's lowest point above the top plane when that point lies over the top (every point of
+// the table is below the plane). nullopt when this does not decide it (FCL then answers);
+// `far` is set when the whole object is higher than the threshold above the plane.
+std::optional<ContactSample> above_table_contact(const std::vector<Eigen::Vector3d>& hull_O,
+                                                 const Eigen::Isometry3d& X_WO,
+                                                 const core::SceneTable& table,
+                                                 double threshold, bool& far) {
+  far = false;
+  const Eigen::Isometry3d X_TO = table.X_WT.inverse() * X_WO;
+  double lowest = std::numeric_limits<double>::infinity();
+  Eigen::Vector3d p_TLow = Eigen::Vector3d::Zero();
+  for (const Eigen::Vector3d& p : hull_O) {
+    const Eigen::Vector3d p_T = X_TO * p;
+    if (p_T.z() < lowest) {
+      lowest = p_T.z();
+      p_TLow = p_T;
+    }
+  }
+  if (lowest >= threshold) {
+    far = true;
+    return std::nullopt;
+  }
+  const bool over_top = std::abs(p_TLow.x()) <= 0.5 * table.size.x() &&
+                        std::abs(p_TLow.y()) <= 0.5 * table.size.y();
+  if (!over_top || lowest < -0.5 * table.size.z()) return std::nullopt;
+  ContactSample c;
+  c.distance = lowest;
+  c.p_WA = table.X_WT * p_TLow;
+  c.p_WB = table.X_WT * Eigen::Vector3d(p_TLow.x(), p_TLow.y(), 0.0);
+  c.nhat_BA_W = table.X_WT.linear().col(2);
+  return c;
+}
+
+}  // namespace
+
 std::optional<ContactSample> capsule_body_contact(const Eigen::Vector3d& p0_W,
                                                   const Eigen::Vector3d& p1_W, double radius,
                                                   const core::WorldBody& body,
@@ -60,55 +174,13 @@ std::optional<ContactSample> capsule_body_contact(const Eigen::Vector3d& p0_W,
                                                   double threshold) {
   const Eigen::Isometry3d X_BW = X_WB.inverse();
   const Eigen::Vector3d p0 = X_BW * p0_W, p1 = X_BW * p1_W;
-  const Eigen::Vector3d d = p1 - p0;
-  const double length = d.norm();
-  Eigen::Isometry3d X_BG = Eigen::Isometry3d::Identity();
-  if (length > 1e-9) {
-    X_BG.linear() =
-        Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), d).toRotationMatrix();
-  }
-  X_BG.translation() = 0.5 * (p0 + p1);
-  const double capsule_bound = 0.5 * length + radius;
-
-  std::optional<core::CollisionShape> capsule;
-  core::ShapeDistance best;
-  int best_piece = -1;
-  const std::vector<core::CollisionShape>& pieces = body.distance_shapes();
-  const Eigen::Isometry3d I = Eigen::Isometry3d::Identity();
-  for (int i = 0; i < static_cast<int>(pieces.size()); ++i) {
-    const core::CollisionShape& piece = pieces[static_cast<std::size_t>(i)];
-    const double gap = (piece.p_BS - X_BG.translation()).norm() - piece.radius - capsule_bound;
-    if (gap > std::min(threshold, best.distance)) continue;
-    if (!capsule) {
-      capsule = core::make_collision_shape({core::Shape::capsule(radius, length), I, "segment"});
-    }
-    const core::ShapeDistance sd = core::shape_distance(*capsule, X_BG, piece, I);
-    if (sd.distance < best.distance) {
-      best = sd;
-      best_piece = i;
-    }
-  }
-  if (best_piece < 0 || best.distance >= threshold) return std::nullopt;
-  ContactSample c;
-  c.distance = best.distance;
-  if (best.distance > 1e-9) {
-    const Eigen::Vector3d p_BQ = best.p_WB;  // in B: the body sits at the identity
-    const Eigen::Vector3d axis = closest_on_segment(p0, p1, p_BQ);
-    const Eigen::Vector3d nhat_BA_B = (axis - p_BQ).normalized();
-    c.p_WB = X_WB * p_BQ;
-    c.p_WA = X_WB * (axis - radius * nhat_BA_B);
-    c.nhat_BA_W = X_WB.linear() * nhat_BA_B;
-  } else {
-    const core::ShapeContact pc = core::penetration_depth(
-        *capsule, X_BG, pieces[static_cast<std::size_t>(best_piece)], I);
-    c.nhat_BA_W = pc.colliding ? Eigen::Vector3d(-(X_WB.linear() * pc.nhat_AB_W))
-                               : Eigen::Vector3d(X_WB.linear() * Eigen::Vector3d::UnitZ());
-    // Witness points: the deepest contact point -/+ half the depth along the normal.
-    const Eigen::Vector3d half = 0.5 * pc.penetration_depth * c.nhat_BA_W;
-    c.p_WA = X_WB * pc.p_W - half;
-    c.p_WB = X_WB * pc.p_W + half;
-  }
-  return c;
+  const double length = (p1 - p0).norm();
+  const core::CollisionShape capsule = core::make_collision_shape(
+      {core::Shape::capsule(radius, length), Eigen::Isometry3d::Identity(), "segment"});
+  const core::CollisionShape axis = core::make_collision_shape(
+      {core::Shape::capsule(kAxisRadius, length), Eigen::Isometry3d::Identity(), "axis"});
+  return capsule_contact_in_body(capsule, axis, capsule_frame(p0, p1), p0, p1, radius, body,
+                                 X_WB, threshold);
 }
 
 std::optional<ContactSample> body_body_contact(const core::WorldBody& a,
@@ -118,22 +190,22 @@ std::optional<ContactSample> body_body_contact(const core::WorldBody& a,
   const Eigen::Isometry3d X_BA = X_WB.inverse() * X_WA;
   const Eigen::Isometry3d I = Eigen::Isometry3d::Identity();
   core::ShapeDistance best;
+  best.distance = threshold;
   const core::CollisionShape* best_a = nullptr;
   const core::CollisionShape* best_b = nullptr;
   for (const core::CollisionShape& sa : a.distance_shapes()) {
     const Eigen::Vector3d p_BSa = X_BA * sa.p_BS;
     for (const core::CollisionShape& sb : b.distance_shapes()) {
       const double gap = (p_BSa - sb.p_BS).norm() - sa.radius - sb.radius;
-      if (gap > std::min(threshold, best.distance)) continue;
-      const core::ShapeDistance sd = core::shape_distance(sa, X_BA, sb, I);
-      if (sd.distance < best.distance) {
-        best = sd;
+      if (gap >= best.distance) continue;
+      if (auto sd = core::shape_distance_below(sa, X_BA, sb, I, best.distance)) {
+        best = *sd;
         best_a = &sa;
         best_b = &sb;
       }
     }
   }
-  if (best_a == nullptr || best.distance >= threshold) return std::nullopt;
+  if (best_a == nullptr) return std::nullopt;
   ContactSample c;
   c.distance = best.distance;
   c.p_WA = X_WB * best.p_WA;
@@ -156,12 +228,16 @@ std::vector<ContactSample> compute_contacts(const Demonstration& demo,
     Eigen::Vector3d p_OS;  // bounding sphere centre in O
     double radius;
     const ObjectTrack* track;
+    std::vector<Eigen::Vector3d> hull_O;  // convex hull vertices of the mesh (table fast path)
   };
   std::vector<MovingBody> moving;
   for (const ObjectTrack& o : demo.objects) {
-    core::WorldBody body = core::make_object_body(o.name, *objects.get(o.object_id), I);
+    const std::shared_ptr<const core::ObjectModel> model = objects.get(o.object_id);
+    core::WorldBody body = core::make_object_body(o.name, *model, I);
     const auto [centre, radius] = bounding_sphere(body);
-    moving.push_back({std::move(body), centre, radius, &o});
+    std::vector<Eigen::Vector3d> hull = core::convex_hull(model->mesh->vertices).vertices;
+    if (hull.empty()) hull = model->mesh->vertices;  // flat: every vertex
+    moving.push_back({std::move(body), centre, radius, &o, std::move(hull)});
   }
   // Static environment: table and obstacles at their poses.
   std::vector<core::WorldBody> environment;
@@ -180,8 +256,10 @@ std::vector<ContactSample> compute_contacts(const Demonstration& demo,
   // Hands with joint angles: capsules of the hand model's links.
   struct HandCapsule {
     int link;
-    Eigen::Vector3d p_L0, p_L1;  // segment end points in the link frame
-    double radius;
+    Eigen::Isometry3d X_LC;  // capsule shape frame in the link frame
+    double half_length, radius;
+    core::CollisionShape shape;  // at the identity of its own frame
+    core::CollisionShape axis;   // the same with radius kAxisRadius
     std::string name;
   };
   struct HandGeometry {
@@ -200,9 +278,12 @@ std::vector<ContactSample> compute_contacts(const Demonstration& demo,
         const core::Link& link = g.model.links()[static_cast<std::size_t>(l)];
         for (const core::PlacedShape& s : link.collision) {
           if (s.shape.kind != core::ShapeKind::kCapsule) continue;
-          const Eigen::Vector3d half(0.0, 0.0, 0.5 * s.shape.length);
           g.capsules.push_back(
-              {l, s.X_BG * (-half), s.X_BG * half, s.shape.radius, h.name + "." + link.name});
+              {l, s.X_BG, 0.5 * s.shape.length, s.shape.radius,
+               core::make_collision_shape({s.shape, I, link.name}),
+               core::make_collision_shape(
+                   {core::Shape::capsule(kAxisRadius, s.shape.length), I, link.name + ":axis"}),
+               h.name + "." + link.name});
         }
       }
       hands.push_back(std::move(g));
@@ -227,16 +308,21 @@ std::vector<ContactSample> compute_contacts(const Demonstration& demo,
       data[h].X_WRoot = g.track->X_WWrist[k];
       core::forward_kinematics(g.model, data[h], g.track->q[k]);
       for (const HandCapsule& c : g.capsules) {
-        const Eigen::Isometry3d& X_WL = data[h].X_WL[static_cast<std::size_t>(c.link)];
-        const Eigen::Vector3d p0 = X_WL * c.p_L0, p1 = X_WL * c.p_L1;
-        const Eigen::Vector3d mid = 0.5 * (p0 + p1);
-        const double bound = 0.5 * (p1 - p0).norm() + c.radius;
+        const Eigen::Isometry3d X_WC = data[h].X_WL[static_cast<std::size_t>(c.link)] * c.X_LC;
+        const double bound = c.half_length + c.radius;
         for (const MovingBody& m : moving) {
           if (!m.track->valid[k]) continue;
           const Eigen::Isometry3d& X_WO = m.track->X_WO[k];
-          if ((X_WO * m.p_OS - mid).norm() - m.radius - bound > options.threshold) continue;
-          add(capsule_body_contact(p0, p1, c.radius, m.body, X_WO, options.threshold), k, c.name,
-              m.track->name);
+          if ((X_WO * m.p_OS - X_WC.translation()).norm() - m.radius - bound >=
+              options.threshold) {
+            continue;
+          }
+          const Eigen::Isometry3d X_OC = X_WO.inverse() * X_WC;
+          const Eigen::Vector3d axis = X_OC.linear().col(2) * c.half_length;
+          add(capsule_contact_in_body(c.shape, c.axis, X_OC, X_OC.translation() - axis,
+                                      X_OC.translation() + axis, c.radius, m.body, X_WO,
+                                      options.threshold),
+              k, c.name, m.track->name);
         }
       }
     }
@@ -258,9 +344,19 @@ std::vector<ContactSample> compute_contacts(const Demonstration& demo,
         }
       }
       if (options.object_environment) {
-        for (const core::WorldBody& e : environment) {
-          add(body_body_contact(mi.body, X_WOi, e, e.X_WB, options.threshold), k, mi.track->name,
-              e.name);
+        for (std::size_t e = 0; e < environment.size(); ++e) {
+          const core::WorldBody& body = environment[e];
+          if (demo.table && e == 0) {
+            bool far = false;
+            auto c = above_table_contact(mi.hull_O, X_WOi, *demo.table, options.threshold, far);
+            if (far) continue;
+            if (c) {
+              add(std::move(c), k, mi.track->name, body.name);
+              continue;
+            }
+          }
+          add(body_body_contact(mi.body, X_WOi, body, body.X_WB, options.threshold), k,
+              mi.track->name, body.name);
         }
       }
     }

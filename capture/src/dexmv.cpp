@@ -351,8 +351,7 @@ Demonstration import_dexmv(const fs::path& dir, const DexmvImportOptions& option
   hand.name = core::to_string(side);
   hand.hand.side = side;
   // No glove: every sample's joint angles are unmeasured (an empty vector, flag 0).
-  hand.q.assign(num, Eigen::VectorXd());
-  hand.q_valid.assign(num, 0);
+  // No joint angles were recorded: the q stream stays empty (HandTrack: "or both empty").
   hand.X_WWrist.resize(num);
   hand.wrist_valid.assign(num, 1);
   std::array<std::vector<Eigen::Isometry3d>, kNumFingers> tips;

@@ -1,13 +1,6 @@
 // Demonstrations as MRPT rawlogs (docs/rawlog.md).
 #include "dexpbd/capture/rawlog.hpp"
 
-#include <unistd.h>
-
-#include <algorithm>
-#include <atomic>
-#include <cmath>
-#include <cstring>
-#include <limits>
 #include <mrpt/core/Clock.h>
 #include <mrpt/io/CFileGZInputStream.h>
 #include <mrpt/io/CFileGZOutputStream.h>
@@ -19,6 +12,13 @@
 #include <mrpt/obs/CSensoryFrame.h>
 #include <mrpt/poses/CPose3D.h>
 #include <mrpt/serialization/CArchive.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstring>
+#include <limits>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -55,10 +55,15 @@ std::string record_where(const std::string& file, std::size_t record) {
   return file + ": record " + std::to_string(record);
 }
 
-// First line of an MRPT exception message (the rest is a call stack).
-std::string first_line(const std::string& message) {
-  const std::size_t end = message.find('\n');
-  return end == std::string::npos ? message : message.substr(0, end);
+// The innermost "Message:" of an MRPT exception (its text nests the exceptions it wrapped and
+// adds call stacks), or the first line of any other exception.
+std::string short_message(const std::string& text) {
+  const std::string key = "Message:";
+  const std::size_t at = text.rfind(key);
+  std::size_t begin = at == std::string::npos ? 0 : at + key.size();
+  while (begin < text.size() && text[begin] == ' ') ++begin;
+  const std::size_t end = text.find('\n', begin);
+  return text.substr(begin, end == std::string::npos ? std::string::npos : end - begin);
 }
 
 mrpt::Clock::time_point timestamp_of(double t) {
@@ -147,12 +152,18 @@ class StrictReader final : public mrpt::serialization::CArchive {
 std::string read_gzip(const fs::path& path) {
   std::error_code ec;
   if (!fs::is_regular_file(path, ec)) {
-    throw InputError(path.string(), fs::exists(path, ec) ? "not a regular file"
-                                                         : "cannot open file for reading");
+    throw InputError(path.string(),
+                     fs::exists(path, ec) ? "not a regular file" : "cannot open file for reading");
   }
   mrpt::io::CFileGZInputStream in;
   std::string error;
-  if (!in.open(path.string(), error)) {
+  bool opened = false;
+  try {
+    opened = in.open(path.string(), error);
+  } catch (const std::exception& e) {
+    error = short_message(e.what());
+  }
+  if (!opened) {
     throw InputError(path.string(),
                      "cannot open file for reading" + (error.empty() ? "" : ": " + error));
   }
@@ -187,7 +198,13 @@ void write_gzip_atomic(const std::string& bytes, const fs::path& path) {
   {
     mrpt::io::CFileGZOutputStream out;
     std::string error;
-    if (!out.open(temporary.string(), kCompressionLevel, error)) {
+    bool opened = false;
+    try {
+      opened = out.open(temporary.string(), kCompressionLevel, error);
+    } catch (const std::exception& e) {
+      error = short_message(e.what());
+    }
+    if (!opened) {
       fail("cannot create a file in folder '" + directory.string() +
            "' (does it exist and is it writable?)" + (error.empty() ? "" : ": " + error));
     }
@@ -317,6 +334,18 @@ std::string metadata_text(const Demonstration& d) {
   } else {
     j["table"] = nullptr;
   }
+  j["obstacles"] = OrderedJson::array();
+  for (const core::SceneObstacle& o : d.obstacles) {
+    OrderedJson obstacle = exact_pose_json(o.X_WO);
+    obstacle["name"] = o.name;
+    if (o.kind == core::SceneObstacle::Kind::kBox) {
+      obstacle["box"] = numbers_json(o.size.data(), 3);
+    } else {
+      obstacle["mesh"] = o.mesh.generic_string();
+      obstacle["scale"] = numbers_json(o.mesh_scale.data(), 3);
+    }
+    j["obstacles"].push_back(obstacle);
+  }
   j["num_contacts"] = d.contacts.size();
   j["provenance"] = OrderedJson::array();
   for (const SourceFile& s : d.provenance) {
@@ -368,8 +397,8 @@ CObservation::Ptr robot_pose(const std::string& label, mrpt::Clock::time_point s
 
 // The sensory frame of sample k; `contact` is the index of the first contact at or after k.
 CSensoryFrame sample_frame(const Demonstration& d,
-                           const std::vector<std::pair<std::string, Stream>>& labels,
-                           std::size_t k, std::size_t& contact) {
+                           const std::vector<std::pair<std::string, Stream>>& labels, std::size_t k,
+                           std::size_t& contact) {
   CSensoryFrame sf;
   const mrpt::Clock::time_point stamp = timestamp_of(d.t[k]);
   for (const auto& [label, s] : labels) {
@@ -492,7 +521,8 @@ class MetadataReader {
   Eigen::Isometry3d exact_pose(const Json& j, const std::string& element) const {
     Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
     X.translation() = numbers(j["translation"], 3, member(element, "translation"));
-    const Eigen::VectorXd R = numbers(j["rotation_row_major"], 9, member(element, "rotation_row_major"));
+    const Eigen::VectorXd R =
+        numbers(j["rotation_row_major"], 9, member(element, "rotation_row_major"));
     for (int r = 0; r < 3; ++r) {
       for (int c = 0; c < 3; ++c) X.matrix()(r, c) = R(3 * r + c);
     }
@@ -525,7 +555,8 @@ Skeleton read_metadata(const std::string& text, const std::string& file) {
   }
   r.object(j, "",
            {"format", "format_version", "schema_version", "name", "task", "rate_hz", "time_epoch",
-            "t", "hands", "objects", "table", "num_contacts", "provenance", "import_report"});
+            "t", "hands", "objects", "table", "obstacles", "num_contacts", "provenance",
+            "import_report"});
   if (!j["format_version"].is_number_integer() ||
       j["format_version"].get<std::int64_t>() != kRawlogFormatVersion) {
     r.fail("format_version", "unsupported format_version " + j["format_version"].dump() +
@@ -537,23 +568,30 @@ Skeleton read_metadata(const std::string& text, const std::string& file) {
   }
   Skeleton s;
   Demonstration& d = s.demo;
-  if (!j["schema_version"].is_number_integer()) {
-    r.fail("schema_version", "expected an integer, got " + j["schema_version"].dump());
+  if (!j["schema_version"].is_number_integer() ||
+      j["schema_version"].get<std::int64_t>() != kDemonstrationSchemaVersion) {
+    r.fail("schema_version", "unsupported schema_version " + j["schema_version"].dump() +
+                                 " (this build reads " +
+                                 std::to_string(kDemonstrationSchemaVersion) + ")");
   }
-  d.schema_version = j["schema_version"].get<int>();
+  d.schema_version = kDemonstrationSchemaVersion;
   d.name = r.string(j["name"], "name");
   d.task = r.string(j["task"], "task");
   d.rate_hz = r.number(j["rate_hz"], "rate_hz");
   const Json& t = r.array(j["t"], "t");
-  for (std::size_t k = 0; k < t.size(); ++k) d.t.push_back(r.number(t[k], indexed("t", k)));
+  for (std::size_t k = 0; k < t.size(); ++k) {
+    d.t.push_back(r.number(t[k], indexed("t", k)));
+    if (!(std::abs(d.t.back()) <= kMaxAbsTime)) {
+      r.fail(indexed("t", k), "outside the range of rawlog timestamps (|t| <= 1e9 s)");
+    }
+  }
   const std::size_t n = d.t.size();
 
   const Json& hands = r.array(j["hands"], "hands");
   for (std::size_t i = 0; i < hands.size(); ++i) {
     const std::string e = indexed("hands", i);
     const Json& jh = hands[i];
-    r.object(jh, e,
-             {"name", "hand", "q", "wrist", "forces", "force_channels", "measured_frames"});
+    r.object(jh, e, {"name", "hand", "q", "wrist", "forces", "force_channels", "measured_frames"});
     HandTrack h;
     h.name = r.string(jh["name"], MetadataReader::member(e, "name"));
     const std::string eh = MetadataReader::member(e, "hand");
@@ -580,8 +618,7 @@ Skeleton read_metadata(const std::string& text, const std::string& file) {
     }
     if (r.boolean(jh["forces"], MetadataReader::member(e, "forces"))) {
       h.forces_valid.assign(n, 0);
-      h.forces.assign(
-          n, Eigen::VectorXd::Zero(static_cast<Eigen::Index>(h.force_channels.size())));
+      h.forces.assign(n, Eigen::VectorXd::Zero(static_cast<Eigen::Index>(h.force_channels.size())));
     }
     const bool wrist = r.boolean(jh["wrist"], MetadataReader::member(e, "wrist"));
     if (wrist) {
@@ -616,6 +653,25 @@ Skeleton read_metadata(const std::string& text, const std::string& file) {
     table.size = r.numbers(j["table"]["size"], 3, "table.size");
     d.table = table;
   }
+  const Json& obstacles = r.array(j["obstacles"], "obstacles");
+  for (std::size_t i = 0; i < obstacles.size(); ++i) {
+    const std::string e = indexed("obstacles", i);
+    const Json& jo = obstacles[i];
+    core::SceneObstacle o;
+    if (jo.is_object() && jo.contains("box")) {
+      r.object(jo, e, {"translation", "rotation_row_major", "name", "box"});
+      o.kind = core::SceneObstacle::Kind::kBox;
+      o.size = r.numbers(jo["box"], 3, MetadataReader::member(e, "box"));
+    } else {
+      r.object(jo, e, {"translation", "rotation_row_major", "name", "mesh", "scale"});
+      o.kind = core::SceneObstacle::Kind::kMesh;
+      o.mesh = r.string(jo["mesh"], MetadataReader::member(e, "mesh"));
+      o.mesh_scale = r.numbers(jo["scale"], 3, MetadataReader::member(e, "scale"));
+    }
+    o.name = r.string(jo["name"], MetadataReader::member(e, "name"));
+    o.X_WO = r.exact_pose(jo, e);
+    d.obstacles.push_back(std::move(o));
+  }
   s.num_contacts = r.count(j["num_contacts"], "num_contacts");
 
   const Json& provenance = r.array(j["provenance"], "provenance");
@@ -642,10 +698,12 @@ mrpt::serialization::CSerializable::Ptr read_record(StrictReader& in, std::size_
   } catch (const std::exception& e) {
     if (in.overran()) {
       throw InputError(record_where(file, record),
-                       "truncated: the file ends inside this record");
+                       record == 0 ? "truncated or not an MRPT rawlog: the data ends inside the "
+                                     "first record"
+                                   : "truncated: the file ends inside this record");
     }
     throw InputError(record_where(file, record),
-                     "not a readable MRPT serialized object (" + first_line(e.what()) + ")");
+                     "not a readable MRPT serialized object (" + short_message(e.what()) + ")");
   }
   if (!object) throw InputError(record_where(file, record), "an empty (null) object");
   return object;
@@ -653,8 +711,7 @@ mrpt::serialization::CSerializable::Ptr read_record(StrictReader& in, std::size_
 
 class SampleReader {
  public:
-  SampleReader(Skeleton& skeleton, const std::string& file)
-      : d_(skeleton.demo), file_(file) {
+  SampleReader(Skeleton& skeleton, const std::string& file) : d_(skeleton.demo), file_(file) {
     for (auto& [label, stream] : stream_labels(skeleton.demo, file)) {
       streams_.emplace(std::move(label), std::move(stream));
     }
@@ -686,6 +743,18 @@ class SampleReader {
       }
       store(*observation, it->second, k, where + ": observation '" + label + "'");
     }
+    for (const HandTrack& h : d_.hands) {
+      if (h.wrist_valid.empty()) continue;
+      const bool wrist = seen.contains(h.name + ".wrist");
+      for (const auto& [frame, poses] : h.measured_frames) {
+        const std::string label = h.name + ".measured." + frame;
+        if (seen.contains(label) != wrist) {
+          throw InputError(where, "observation '" + label + "' " +
+                                      (wrist ? "missing" : "without '" + h.name + ".wrist'") +
+                                      ": measured frames are present exactly where the wrist is");
+        }
+      }
+    }
     for (std::size_t i = 0; i < d_.objects.size(); ++i) {
       if (!seen.contains(d_.objects[i].name + ".confidence")) {
         throw InputError(where, "no observation '" + d_.objects[i].name +
@@ -707,7 +776,6 @@ class SampleReader {
       << ", expected " << seconds_of(stamp) << " s (t[" << k << "] = " << d_.t[k] << ")";
     throw InputError(where, s.str());
   }
-
 
   template <typename T>
   static const T& as(const CObservation& observation, const std::string& e) {
@@ -851,13 +919,13 @@ Demonstration import_rawlog(const fs::path& path) {
           ? dynamic_cast<const CObservationComment*>(frame->getObservationByIndex(0).get())
           : nullptr;
   if (comment == nullptr) {
-    throw InputError(record_where(file, 0),
-                     "not a dexpbd demonstration rawlog: expected a mrpt::obs::CSensoryFrame "
-                     "holding one mrpt::obs::CObservationComment (the metadata), got " +
-                         class_name(*header) +
-                         (frame != nullptr ? " with " + std::to_string(frame->size()) +
-                                                 " observations"
-                                           : std::string()));
+    throw InputError(
+        record_where(file, 0),
+        "not a dexpbd demonstration rawlog: expected a mrpt::obs::CSensoryFrame "
+        "holding one mrpt::obs::CObservationComment (the metadata), got " +
+            class_name(*header) +
+            (frame != nullptr ? " with " + std::to_string(frame->size()) + " observations"
+                              : std::string()));
   }
   Skeleton skeleton = read_metadata(comment->text, file);
   const std::size_t n = skeleton.demo.t.size();
@@ -895,9 +963,14 @@ Demonstration import_rawlog(const fs::path& path) {
 RawlogSummary summarize_rawlog(const fs::path& path) {
   std::error_code ec;
   mrpt::obs::CRawlog rawlog;
-  if (!fs::is_regular_file(path, ec) || !rawlog.loadFromRawLogFile(path.string())) {
-    throw InputError(path.string(), "MRPT cannot open it as a rawlog");
+  bool loaded = false;
+  std::string error;
+  try {
+    loaded = fs::is_regular_file(path, ec) && rawlog.loadFromRawLogFile(path.string());
+  } catch (const std::exception& e) {
+    error = " (" + short_message(e.what()) + ")";
   }
+  if (!loaded) throw InputError(path.string(), "MRPT cannot open it as a rawlog" + error);
   RawlogSummary summary;
   const auto add = [&summary](RawlogSummary::Record& record, const CObservation& o) {
     record.observations.push_back({class_name(o), o.sensorLabel, seconds_of(o.timestamp)});

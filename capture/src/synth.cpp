@@ -1,16 +1,19 @@
 // The simulated devices of `dexpbd synth`: records a TaskScript with a CyberGlove II per hand,
 // a Polhemus tracker, an FSR tactile glove per hand and a vision system, and writes the raw
 // logs, the session file and the ground truth (docs/synth.md).
+#include "dexpbd/capture/synth.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <numbers>
+#include <optional>
 #include <set>
 
 #include "dexpbd/capture/contacts.hpp"
 #include "dexpbd/capture/devices.hpp"
 #include "dexpbd/capture/session.hpp"
-#include "dexpbd/capture/synth.hpp"
 #include "dexpbd/core/error.hpp"
 #include "dexpbd/core/human_hand.hpp"
 #include "dexpbd/core/kinematics.hpp"
@@ -178,9 +181,8 @@ void Recorder::record_glove(std::size_t h, HandSource& source) {
   const std::string side = core::to_string(info.hand.side);
   const internal::GloveModel glove =
       internal::draw_glove_model(hand_models_[h], sensors_.glove_cross_coupling, rng_);
-  const SensorOptions::GloveFormat format = info.hand.side == core::HandSide::kRight
-                                                ? sensors_.right_glove
-                                                : sensors_.left_glove;
+  const SensorOptions::GloveFormat format =
+      info.hand.side == core::HandSide::kRight ? sensors_.right_glove : sensors_.left_glove;
   DeviceClock clock = host_clock(0.0);
   if (format == SensorOptions::GloveFormat::kExport) {
     // The glove tool stamps its export with the UTC calendar time at millisecond resolution.
@@ -193,9 +195,9 @@ void Recorder::record_glove(std::size_t h, HandSource& source) {
   counts.reserve(instants.size());
   for (const double s : instants) {
     const TrueState state = state_at(s);
-    counts.push_back(internal::glove_counts(
-        glove, internal::glove_sensor_angles(glove, state.q[h], s), sensors_.glove_noise_counts,
-        rng_));
+    counts.push_back(internal::glove_counts(glove,
+                                            internal::glove_sensor_angles(glove, state.q[h], s),
+                                            sensors_.glove_noise_counts, rng_));
   }
   GloveSource g;
   g.clock_offset_s = clock.clock_offset_s();
@@ -225,14 +227,13 @@ void Recorder::record_glove(std::size_t h, HandSource& source) {
 void Recorder::record_tracker() {
   const std::size_t n = script_.hands().size();
   if (n == 0) return;
-  const bool liberty =
-      sensors_.tracker_format == SensorOptions::TrackerFormat::kLiberty ||
-      (sensors_.tracker_format == SensorOptions::TrackerFormat::kAuto &&
-       script_.task() == "bottle-fridge");
+  const bool liberty = sensors_.tracker_format == SensorOptions::TrackerFormat::kLiberty ||
+                       (sensors_.tracker_format == SensorOptions::TrackerFormat::kAuto &&
+                        script_.task() == "bottle-fridge");
   TrackerSource tracker;
   tracker.name = liberty ? "liberty" : "fastrak";
-  tracker.format = liberty ? TrackerSource::Format::kLibertyCsv
-                           : TrackerSource::Format::kFastrakAscii;
+  tracker.format =
+      liberty ? TrackerSource::Format::kLibertyCsv : TrackerSource::Format::kFastrakAscii;
   tracker.unit = liberty ? LengthUnit::kCentimetre : LengthUnit::kInch;
   tracker.file = liberty ? "liberty.csv" : "fastrak.txt";
   // The transmitter hangs under the table top, z axis down, at a random yaw.
@@ -242,11 +243,10 @@ void Recorder::record_tracker() {
                                    -table.size.z() - uniform(rng_, 0.05, 0.15));
   Eigen::Isometry3d X_TTracker = Eigen::Isometry3d::Identity();
   X_TTracker.translation() = p_TTracker;
-  X_TTracker.linear() =
-      (Eigen::AngleAxisd(uniform(rng_, -std::numbers::pi, std::numbers::pi),
-                         Eigen::Vector3d::UnitZ()) *
-       Eigen::AngleAxisd(std::numbers::pi, Eigen::Vector3d::UnitX()))
-          .toRotationMatrix();
+  X_TTracker.linear() = (Eigen::AngleAxisd(uniform(rng_, -std::numbers::pi, std::numbers::pi),
+                                           Eigen::Vector3d::UnitZ()) *
+                         Eigen::AngleAxisd(std::numbers::pi, Eigen::Vector3d::UnitX()))
+                            .toRotationMatrix();
   tracker.X_WTracker = table.X_WT * X_TTracker;
   const Eigen::Isometry3d X_TrackerW = tracker.X_WTracker.inverse();
 
@@ -254,9 +254,8 @@ void Recorder::record_tracker() {
   std::vector<Eigen::Isometry3d> X_SensorWrist(n);
   for (std::size_t h = 0; h < n; ++h) {
     Eigen::Isometry3d X_WristSensor = random_small_rotation(rng_, 0.15);
-    X_WristSensor.translation() =
-        Eigen::Vector3d(uniform(rng_, -0.04, -0.02), uniform(rng_, -0.01, 0.01),
-                        uniform(rng_, 0.025, 0.035));
+    X_WristSensor.translation() = Eigen::Vector3d(
+        uniform(rng_, -0.04, -0.02), uniform(rng_, -0.01, 0.01), uniform(rng_, 0.025, 0.035));
     X_SensorWrist[h] = X_WristSensor.inverse();
     hands_[h].tracker = tracker.name;
     hands_[h].station = static_cast<int>(h) + 1;
@@ -408,12 +407,9 @@ void Recorder::record_vision() {
     frames.push_back(std::move(frame));
   }
   writer_.text(vision.file.string(), internal::vision_text(frames, clock.decimals));
-  devices_["vision"] = {{"file", vision.file.string()},
-                        {"clock", clock.to_json()},
-                        {"frames", frames.size()},
-                        {"detections", detections},
-                        {"missing", missing},
-                        {"occluded", occluded_frames}};
+  devices_["vision"] = {{"file", vision.file.string()}, {"clock", clock.to_json()},
+                        {"frames", frames.size()},      {"detections", detections},
+                        {"missing", missing},           {"occluded", occluded_frames}};
   vision_ = vision;
 }
 
@@ -595,16 +591,16 @@ void check_options(const SynthOptions& options) {
     throw InputError("synth task '" + options.task + "'", "unknown task (known: " + known + ")");
   }
   if (options.demos < 1) {
-    throw InputError("synth demos", "expected at least 1 demonstration, got " +
-                                        std::to_string(options.demos));
+    throw InputError("synth demos",
+                     "expected at least 1 demonstration, got " + std::to_string(options.demos));
   }
   if (!(options.rate_hz > 0.0)) throw InputError("synth rate_hz", "expected a positive rate");
   const SensorOptions& s = options.sensors;
-  for (const auto& [name, rate] :
-       {std::pair{"glove_rate_hz", s.glove_rate_hz}, std::pair{"tracker_rate_hz", s.tracker_rate_hz},
-        std::pair{"liberty_rate_hz", s.liberty_rate_hz},
-        std::pair{"tactile_rate_hz", s.tactile_rate_hz},
-        std::pair{"vision_rate_hz", s.vision_rate_hz}}) {
+  for (const auto& [name, rate] : {std::pair{"glove_rate_hz", s.glove_rate_hz},
+                                   std::pair{"tracker_rate_hz", s.tracker_rate_hz},
+                                   std::pair{"liberty_rate_hz", s.liberty_rate_hz},
+                                   std::pair{"tactile_rate_hz", s.tactile_rate_hz},
+                                   std::pair{"vision_rate_hz", s.vision_rate_hz}}) {
     if (!(rate > 0.0 && rate <= 10000.0)) {
       throw InputError(std::string("synth sensors.") + name, "expected a rate in (0, 10000] Hz");
     }
@@ -733,8 +729,8 @@ GroundTruth load_ground_truth(const fs::path& path) {
       throw InputError(where, "expected 0 <= begin_sample <= end_sample < timeline.samples (" +
                                   std::to_string(truth.samples) + ")");
     }
-    segment.intended_contacts = contacts_from_json(core::require_field(s, "intended_contacts", where),
-                                                   where + ".intended_contacts");
+    segment.intended_contacts = contacts_from_json(
+        core::require_field(s, "intended_contacts", where), where + ".intended_contacts");
     truth.segments.push_back(segment);
     truth.begin_sample.push_back(begin);
     truth.end_sample.push_back(end);

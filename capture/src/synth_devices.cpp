@@ -149,8 +149,8 @@ void append_fixed(std::string& out, double value, int decimals) {
   double rounded = std::round(value * scale) / scale;
   if (rounded == 0.0) rounded = 0.0;  // no "-0.000"
   char buffer[64];
-  const auto result = std::to_chars(buffer, buffer + sizeof buffer, rounded,
-                                    std::chars_format::fixed, decimals);
+  const auto result =
+      std::to_chars(buffer, buffer + sizeof buffer, rounded, std::chars_format::fixed, decimals);
   DEXPBD_DEMAND(result.ec == std::errc{}, "number formatting failed");
   out.append(buffer, result.ptr);
 }
@@ -189,13 +189,28 @@ std::vector<double> device_stamps(const std::vector<double>& instants, const Dev
 // ---- Data glove -------------------------------------------------------------------------
 
 const std::vector<std::string>& glove_sensor_names() {
-  static const std::vector<std::string> kNames{
-      "thumb_rotation",   "thumb_mcp",       "thumb_ip",        "thumb_abduction",
-      "index_mcp",        "index_pip",       "index_dip",       "middle_mcp",
-      "middle_pip",       "middle_dip",      "index_middle_abduction",
-      "ring_mcp",         "ring_pip",        "ring_dip",        "middle_ring_abduction",
-      "little_mcp",       "little_pip",      "little_dip",      "ring_little_abduction",
-      "palm_arch",        "wrist_flexion",   "wrist_abduction"};
+  static const std::vector<std::string> kNames{"thumb_rotation",
+                                               "thumb_mcp",
+                                               "thumb_ip",
+                                               "thumb_abduction",
+                                               "index_mcp",
+                                               "index_pip",
+                                               "index_dip",
+                                               "middle_mcp",
+                                               "middle_pip",
+                                               "middle_dip",
+                                               "index_middle_abduction",
+                                               "ring_mcp",
+                                               "ring_pip",
+                                               "ring_dip",
+                                               "middle_ring_abduction",
+                                               "little_mcp",
+                                               "little_pip",
+                                               "little_dip",
+                                               "ring_little_abduction",
+                                               "palm_arch",
+                                               "wrist_flexion",
+                                               "wrist_abduction"};
   return kNames;
 }
 
@@ -276,8 +291,8 @@ Eigen::VectorXd glove_joint_angles(const GloveModel& glove, const Eigen::VectorX
   Eigen::VectorXd q = Eigen::VectorXd::Zero(kHandJoints);
   for (const JointRow& row : joint_rows(glove.cross_coupling)) {
     for (const Term& term : row.terms) {
-      q(row.joint) += term.coefficient * (glove.gain(term.sensor) * counts(term.sensor) +
-                                          glove.offset(term.sensor));
+      q(row.joint) += term.coefficient *
+                      (glove.gain(term.sensor) * counts(term.sensor) + glove.offset(term.sensor));
     }
   }
   return q;
@@ -293,12 +308,9 @@ core::Json glove_calibration_json(const GloveModel& glove, const std::string& de
   }
   std::vector<double> gain(glove.gain.data(), glove.gain.data() + kSensors);
   std::vector<double> offset(glove.offset.data(), glove.offset.data() + kSensors);
-  return {{"device", device},
-          {"sensors", kSensors},
-          {"sensor_names", glove_sensor_names()},
-          {"gain_rad_per_count", gain},
-          {"offset_rad", offset},
-          {"joints", joints}};
+  return {
+      {"device", device},           {"sensors", kSensors},  {"sensor_names", glove_sensor_names()},
+      {"gain_rad_per_count", gain}, {"offset_rad", offset}, {"joints", joints}};
 }
 
 std::string glove_raw_text(const std::string& side, const std::vector<double>& stamps,
@@ -340,8 +352,7 @@ std::string glove_export_text(const std::string& side, const GloveModel& glove,
     const Eigen::VectorXd q = glove_joint_angles(glove, counts[i]);
     for (int k = 0; k < kSensors; ++k) {
       const int joint = columns[static_cast<std::size_t>(k)];
-      const double angle = joint >= 0 ? q(joint)
-                                      : glove.gain(k) * counts[i](k) + glove.offset(k);
+      const double angle = joint >= 0 ? q(joint) : glove.gain(k) * counts[i](k) + glove.offset(k);
       out += ' ';
       append_fixed(out, angle, 5);
     }
@@ -510,8 +521,8 @@ core::Json tactile_calibration_json(const std::vector<FsrChannel>& channels,
 
 std::string tactile_text(const std::string& side, const std::vector<double>& stamps,
                          const std::vector<Eigen::VectorXi>& counts, int decimals) {
-  std::string out = "# FSR glove, " + side +
-                    " hand (dexpbd synth): host time [s], ADC counts of channels 0-9\n";
+  std::string out =
+      "# FSR glove, " + side + " hand (dexpbd synth): host time [s], ADC counts of channels 0-9\n";
   for (std::size_t i = 0; i < stamps.size(); ++i) {
     append_fixed(out, stamps[i], decimals);
     for (int c = 0; c < counts[i].size(); ++c) {

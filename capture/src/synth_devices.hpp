@@ -144,7 +144,8 @@ std::string tactile_text(const std::string& side, const std::vector<double>& sta
 // ---- Vision -----------------------------------------------------------------------------
 
 /// A camera above the far edge of the table looking at its centre (z forward, y down).
-Eigen::Isometry3d camera_looking_at(const Eigen::Vector3d& p_WCamera, const Eigen::Vector3d& p_WTarget);
+Eigen::Isometry3d camera_looking_at(const Eigen::Vector3d& p_WCamera,
+                                    const Eigen::Vector3d& p_WTarget);
 
 struct VisionRow {
   std::string label;

@@ -15,7 +15,7 @@ constexpr double kTouch = 0.0005;  // target gap of a touching link [m]
 std::unique_ptr<TaskScript> make_bottle_open(int index, std::mt19937_64& rng,
                                              core::ObjectLibrary& objects) {
   const auto bottle = objects.get("021_bleach_cleanser");
-  const auto cap = objects.get("cap_36mm");
+  const auto cap = objects.get("cap_30mm");
   const core::SceneTable table = task_table();
   const double z_top = table.X_WT.translation().z();
   const HandGeometry right(core::HandSide::kRight), left(core::HandSide::kLeft);
@@ -30,7 +30,7 @@ std::unique_ptr<TaskScript> make_bottle_open(int index, std::mt19937_64& rng,
   const double hold_height = uniform(rng, 0.08, 0.12);
   const double hold_pitch = deg(uniform(rng, -8.0, 8.0));
   const double pinch_yaw = deg(uniform(rng, -20.0, 20.0));
-  const double pinch_tilt = deg(uniform(rng, 15.0, 30.0));
+  const double pinch_tilt = deg(uniform(rng, 55.0, 70.0));
   const double pinch_force = uniform(rng, 2.0, 4.0);
   const double wrap_force = uniform(rng, 2.0, 5.0);
   const Eigen::Vector3d right_rest_p(0.62 + uniform(rng, -0.03, 0.03),
@@ -41,7 +41,7 @@ std::unique_ptr<TaskScript> make_bottle_open(int index, std::mt19937_64& rng,
                                     0.88 + uniform(rng, -0.02, 0.02));
   std::array<double, 6> dwell{};
   for (double& d : dwell) d = uniform(rng, 0.2, 0.4);
-  std::array<double, 5> motion{2.8, 3.0, 2.6, 2.4, 2.4};
+  std::array<double, 5> motion{2.8, 3.2, 2.6, 3.2, 2.4};
   for (double& m : motion) m *= uniform(rng, 0.9, 1.1) / speed;
 
   // ---- bottle upright on the table (bottom frame on the top surface), cap on its opening
@@ -51,19 +51,16 @@ std::unique_ptr<TaskScript> make_bottle_open(int index, std::mt19937_64& rng,
   const Eigen::Isometry3d X_WBottle = X_WBottom * X_OBottom.inverse();
   const Eigen::Isometry3d X_OOpening = bottle->frame("opening").X_OF;
   const double cap_height = cap->frame("top").X_OF.translation().z();
-  const Eigen::Isometry3d X_WCap0 =
-      X_WBottle * X_OOpening * make_pose(Eigen::Matrix3d::Identity(),
-                                         Eigen::Vector3d(0.0, 0.0, -cap_height));
-  const Eigen::Vector3d p_WAxis = X_WCap0.translation();  // on the bottle's (vertical) axis
-  const Eigen::Vector3d z_W = Eigen::Vector3d::UnitZ();
+  // The cap object sits on the top face of the scan's cap (its bottom frame on "opening").
+  const Eigen::Isometry3d X_WCap0 = X_WBottle * X_OOpening;
 
   // ---- left hand: wrap grasp from the +y side, palm towards -y, fingers forward, thumb up
   const Eigen::Vector3d com_W = X_WBottle * bottle->p_OCom;
   Eigen::Matrix3d R_left;
   R_left << Eigen::Vector3d::UnitX(), -Eigen::Vector3d::UnitZ(), Eigen::Vector3d::UnitY();
   R_left = Eigen::AngleAxisd(hold_pitch, Eigen::Vector3d::UnitY()).matrix() * R_left;
-  const Eigen::VectorXd q_open_l = posture_deg(
-      {-10, 30, 0, 0}, {{{5, 0, 10, 5}, {5, 0, 10, 5}, {5, 0, 10, 5}, {5, 0, 10, 5}}});
+  const Eigen::VectorXd q_open_l =
+      posture_deg({-10, 30, 0, 0}, {{{5, 0, 10, 5}, {5, 0, 10, 5}, {5, 0, 10, 5}, {5, 0, 10, 5}}});
   HandKey left_hold{Eigen::Isometry3d::Identity(), q_open_l};
   const Eigen::Vector3d p_WristPalm = left.frame_pose(left_hold, "palm").translation();
   const Eigen::Vector3d palm_target(com_W.x() - 0.015, com_W.y() + 0.10, z_top + hold_height);
@@ -71,9 +68,10 @@ std::unique_ptr<TaskScript> make_bottle_open(int index, std::mt19937_64& rng,
   std::vector<std::string> wrap_links;
   left_hold = wrap_onto(left, left_hold, -Eigen::Vector3d::UnitY(), bottle_body, X_WBottle, kTouch,
                         wrap_links);
-  const HandKey left_rest{make_pose(wrist_rotation(deg(-15.0), deg(10.0), 0.0), left_rest_p),
-                          posture_deg({30, 10, 15, 15}, {{{20, 0, 25, 15}, {25, 0, 30, 15},
-                                                          {30, 0, 30, 15}, {35, 0, 30, 15}}})};
+  const HandKey left_rest{
+      make_pose(wrist_rotation(deg(-15.0), deg(10.0), 0.0), left_rest_p),
+      posture_deg({30, 10, 15, 15},
+                  {{{20, 0, 25, 15}, {25, 0, 30, 15}, {30, 0, 30, 15}, {35, 0, 30, 15}}})};
   const HandKey left_pre{shifted(left_hold.X_WWrist, Eigen::Vector3d(-0.02, 0.05, 0.0)), q_open_l};
   const HandKey left_flat{left_hold.X_WWrist, q_open_l};
   HandPath left_reach(left_rest);
@@ -86,44 +84,88 @@ std::unique_ptr<TaskScript> make_bottle_open(int index, std::mt19937_64& rng,
       {45, 15, 0, 0}, {{{0, 0, 45, 30}, {30, 0, 60, 40}, {40, 0, 70, 40}, {45, 0, 70, 40}}});
   const Eigen::VectorXd q_pinch_closed = posture_deg(
       {80, 0, 50, 60}, {{{75, 0, 60, 35}, {30, 0, 60, 40}, {40, 0, 70, 40}, {45, 0, 70, 40}}});
-  const HandKey mid_key{Eigen::Isometry3d::Identity(), 0.5 * (q_pinch_open + q_pinch_closed)};
-  const Eigen::Vector3d p_T = right.frame_pose(mid_key, "thumb_tip").translation();
-  const Eigen::Vector3d p_I = right.frame_pose(mid_key, "index_tip").translation();
-  const Eigen::Vector3d a_H = (p_I - p_T).normalized();
-  const Eigen::Vector3d m_H = 0.5 * (p_I + p_T);
   const Eigen::Vector3d f_W =
       Eigen::Vector3d(std::sin(pinch_tilt), 0.0, -std::cos(pinch_tilt));  // fingers: down, ahead
-  const Eigen::Vector3d n_W =
-      Eigen::AngleAxisd(pinch_yaw, f_W).matrix() * Eigen::Vector3d::UnitY();
-  const Eigen::Matrix3d R_right = align_pinch(a_H, n_W, f_W);
   const Eigen::Vector3d c_W = X_WCap0 * Eigen::Vector3d(0.0, 0.0, 0.6 * cap_height);
-  HandKey right_pinch{make_pose(R_right, c_W - R_right * m_H), q_pinch_open};
-  right_pinch = pinch_onto(right, right_pinch, q_pinch_closed, {{4, 6, 7}, {"index_distal"}},
-                           {{0, 2, 3}, {"thumb_distal"}}, n_W, cap_body, X_WCap0, kTouch);
-  const HandKey right_rest{make_pose(wrist_rotation(deg(10.0), deg(10.0), 0.0), right_rest_p),
-                           posture_deg({30, 10, 15, 15}, {{{20, 0, 25, 15}, {25, 0, 30, 15},
-                                                           {30, 0, 30, 15}, {35, 0, 30, 15}}})};
-  const HandKey right_pre{shifted(right_pinch.X_WWrist, Eigen::Vector3d(0.0, 0.0, 0.05)), q_ajar};
+  const Eigen::Vector3d p_WAxis = X_WCap0.translation();  // on the bottle's (vertical) axis
+  const Eigen::Vector3d z_W = Eigen::Vector3d::UnitZ();
+  // The bottle is not rotationally symmetric below the cap: take the first pinch direction (the
+  // drawn one, then steps of 20 deg about the axis) whose hand clears the bottle over the twist.
+  // Candidates: the drawn direction, then steps of 10 deg either side up to 60 deg (the hand
+  // stays on the teacher's side); the first that clears, else the one with the best clearance.
+  double pinch_azimuth = 0.0;
+  HandKey right_pinch;
+  Eigen::Vector3d f_used = f_W;
+  double best_score = -1e9;
+  for (int attempt = 0; attempt < 13; ++attempt) {
+    const double azimuth = deg(10.0 * ((attempt + 1) / 2) * (attempt % 2 ? 1.0 : -1.0));
+    const Eigen::Matrix3d R_az = Eigen::AngleAxisd(azimuth, z_W).matrix();
+    const Eigen::Vector3d f_az = R_az * f_W;
+    const Eigen::Vector3d n_az =
+        Eigen::AngleAxisd(pinch_yaw, f_az).matrix() * (R_az * Eigen::Vector3d::UnitY());
+    const HandKey candidate = place_pinch(
+        right, q_pinch_open, q_pinch_closed,
+        {{4, 6, 7}, {"index_distal", "index_middle", "index_proximal"}}, "index_tip",
+        {{0, 2, 3}, {"thumb_distal"}}, "thumb_tip", c_W, n_az, f_az, cap_body, X_WCap0, kTouch);
+    double clearance = 1.0;
+    for (int i = 0; i <= 8; ++i) {
+      const Eigen::Isometry3d X = rotation_about(p_WAxis, z_W, twist * i / 8.0);
+      const HandKey k{X * candidate.X_WWrist, candidate.q};
+      clearance = std::min(clearance, right.distance_except(k, {}, bottle_body, X_WBottle));
+      clearance = std::min(clearance, right.distance_except(k, {"thumb_distal", "index_distal"},
+                                                            cap_body, X * X_WCap0) -
+                                          0.0025);
+    }
+    // Both fingertips (not another phalanx) must hold the cap.
+    const double tips = std::max(right.distance(candidate, {"index_distal"}, cap_body, X_WCap0),
+                                 right.distance(candidate, {"thumb_distal"}, cap_body, X_WCap0));
+    const double score = std::min(clearance, 0.001 - tips);
+    if (score > best_score) {
+      best_score = score;
+      right_pinch = candidate;
+      pinch_azimuth = azimuth;
+      f_used = f_az;
+    }
+    if (score > 0.0) break;
+  }
+  const HandKey right_rest{
+      make_pose(wrist_rotation(deg(10.0), deg(10.0), 0.0), right_rest_p),
+      posture_deg({30, 10, 15, 15},
+                  {{{20, 0, 25, 15}, {25, 0, 30, 15}, {30, 0, 30, 15}, {35, 0, 30, 15}}})};
   // Slightly opened pinch (index and thumb swung back by 20 deg): clear of cap and shoulder.
   Eigen::VectorXd q_ajar = right_pinch.q;
   q_ajar[0] -= deg(20.0);
   q_ajar[4] -= deg(20.0);
   const HandKey right_open_at_cap{right_pinch.X_WWrist, q_ajar};
+  // Approach backwards along the fingers (and a little from above), fingers ajar.
+  const HandKey right_pre{
+      shifted(right_pinch.X_WWrist, -0.06 * f_used + Eigen::Vector3d(0.0, 0.0, 0.02)), q_ajar};
   HandPath right_reach(right_rest);
-  right_reach.to(right_pre, 0.0, 0.6).to(right_open_at_cap, 0.5, 0.85).to(right_pinch, 0.8, 1.0);
+  const HandKey right_via{shifted(right_pre.X_WWrist, Eigen::Vector3d(-0.05, -0.08, 0.05)), q_ajar};
+  right_reach.to(right_via, 0.0, 0.45)
+      .to(right_pre, 0.35, 0.7)
+      .to(right_open_at_cap, 0.6, 0.88)
+      .to(right_pinch, 0.82, 1.0);
   const Eigen::Isometry3d X_turn = rotation_about(p_WAxis, z_W, twist);
   const HandKey right_turned{X_turn * right_pinch.X_WWrist, right_pinch.q};
   const HandKey right_opened{right_turned.X_WWrist, q_ajar};
-  const HandKey right_up{shifted(right_turned.X_WWrist, Eigen::Vector3d(0.0, 0.0, 0.06)), q_ajar};
+  // Leave as it came: backwards along the (turned) fingers and up.
+  const HandKey right_up{shifted(right_turned.X_WWrist, X_turn.linear() * (-0.06 * f_used) +
+                                                            Eigen::Vector3d(0.0, 0.0, 0.03)),
+                         q_ajar};
   HandPath right_leave(right_turned);
-  right_leave.to(right_opened, 0.05, 0.4).to(right_up, 0.3, 0.7).to(right_rest, 0.6, 1.0);
+  const HandKey right_away{shifted(right_up.X_WWrist, Eigen::Vector3d(-0.05, -0.08, 0.03)), q_ajar};
+  right_leave.to(right_opened, 0.05, 0.3)
+      .to(right_up, 0.25, 0.5)
+      .to(right_away, 0.4, 0.7)
+      .to(right_rest, 0.5, 1.0);
 
   // ---- script
   std::vector<TrueHandInfo> hands = {hand_info(core::HandSide::kRight),
                                      hand_info(core::HandSide::kLeft)};
   auto script = std::make_unique<PhasedScript>(
       "bottle-open", std::move(hands),
-      std::vector<TrueObjectInfo>{{"bottle", "021_bleach_cleanser"}, {"cap", "cap_36mm"}}, table,
+      std::vector<TrueObjectInfo>{{"bottle", "021_bleach_cleanser"}, {"cap", "cap_30mm"}}, table,
       std::vector<core::SceneObstacle>{});
   std::vector<std::string> wrap_channels;
   std::vector<double> wrap_newtons;
@@ -218,6 +260,7 @@ std::unique_ptr<TaskScript> make_bottle_open(int index, std::mt19937_64& rng,
   params["hold_height_m"] = hold_height;
   params["hold_pitch_deg"] = hold_pitch * 180.0 / kPi;
   params["pinch_yaw_deg"] = pinch_yaw * 180.0 / kPi;
+  params["pinch_azimuth_deg"] = pinch_azimuth * 180.0 / kPi;
   params["pinch_tilt_deg"] = pinch_tilt * 180.0 / kPi;
   params["pinch_force_N"] = pinch_force;
   params["wrap_force_N"] = wrap_force;

@@ -71,8 +71,7 @@ std::unique_ptr<TaskScript> make_spoon_lift(int index, std::mt19937_64& rng,
   const Eigen::Matrix3d R_OU = spoon->frame("com").X_OF.linear();
   const Eigen::Vector3d u_O = R_OU.col(0);
   const Eigen::Vector3d u_W0 = rot_z(yaw_dev) * Eigen::Vector3d(0.0, -1.0, 0.0);
-  const double yaw =
-      std::atan2(u_W0.y(), u_W0.x()) - std::atan2(u_O.y(), u_O.x());
+  const double yaw = std::atan2(u_W0.y(), u_W0.x()) - std::atan2(u_O.y(), u_O.x());
   Pivot pivot;
   pivot.X_WO0.linear() = rot_z(yaw);
   const Eigen::Vector3d com_W = pivot.X_WO0.linear() * spoon->p_OCom;
@@ -97,7 +96,8 @@ std::unique_ptr<TaskScript> make_spoon_lift(int index, std::mt19937_64& rng,
   pivot.p_WP = pivot.X_WO0 * p_OP;
   // Height: the spoon's lowest point along the whole pivoting motion touches the table.
   double min_z = std::numeric_limits<double>::infinity();
-  for (int i = 0; i <= 20; ++i) min_z = std::min(min_z, min_height(*spoon->mesh, pivot.at(tilt * i / 20.0)));
+  for (int i = 0; i <= 20; ++i)
+    min_z = std::min(min_z, min_height(*spoon->mesh, pivot.at(tilt * i / 20.0)));
   const double lift_z = z_top + 0.0002 - min_z;
   pivot.X_WO0.translation().z() += lift_z;
   pivot.p_WP.z() += lift_z;
@@ -106,8 +106,8 @@ std::unique_ptr<TaskScript> make_spoon_lift(int index, std::mt19937_64& rng,
 
   // ---- right hand: index fingertip on the front of the bowl
   const Eigen::VectorXd q_press = posture_deg(
-      {40, 0, 30, 30}, {{{25 + index_flex, 0, 25, 10}, {45, 0, 100, 70}, {50, 0, 100, 70},
-                         {55, 0, 100, 70}}});
+      {40, 0, 30, 30},
+      {{{25 + index_flex, 0, 25, 10}, {45, 0, 100, 70}, {50, 0, 100, 70}, {55, 0, 100, 70}}});
   const Eigen::Vector3d p_Obowl = spoon->frame("bowl").X_OF.translation();
   Eigen::Vector3d c_W = X_WO_flat * (p_Obowl + press_along * R_OU.col(0));
   c_W.z() = z_top + 0.045;
@@ -120,8 +120,7 @@ std::unique_ptr<TaskScript> make_spoon_lift(int index, std::mt19937_64& rng,
   const Eigen::Isometry3d X_OWrist_right = X_WO_flat.inverse() * right_contact.X_WWrist;
   const Eigen::VectorXd q_relaxed_r = posture_deg(
       {30, 10, 15, 15}, {{{20, 0, 25, 15}, {25, 0, 30, 15}, {30, 0, 30, 15}, {35, 0, 30, 15}}});
-  const HandKey right_rest{make_pose(wrist_rotation(right_yaw * 0.5, deg(10.0), 0.0),
-                                     right_rest_p),
+  const HandKey right_rest{make_pose(wrist_rotation(right_yaw * 0.5, deg(10.0), 0.0), right_rest_p),
                            q_relaxed_r};
   const HandKey right_pre{shifted(right_contact.X_WWrist, Eigen::Vector3d(0, 0, 0.03)), q_press};
   const HandKey right_via{
@@ -182,14 +181,14 @@ std::unique_ptr<TaskScript> make_spoon_lift(int index, std::mt19937_64& rng,
   // ---- script
   std::vector<TrueHandInfo> hands = {hand_info(core::HandSide::kRight),
                                      hand_info(core::HandSide::kLeft)};
-  auto script = std::make_unique<PhasedScript>(
-      "spoon-lift", std::move(hands), std::vector<TrueObjectInfo>{{"spoon", "031_spoon"}}, table,
-      std::vector<core::SceneObstacle>{});
+  auto script = std::make_unique<PhasedScript>("spoon-lift", std::move(hands),
+                                               std::vector<TrueObjectInfo>{{"spoon", "031_spoon"}},
+                                               table, std::vector<core::SceneObstacle>{});
   const Eigen::VectorXd f_press = forces_on({"index_distal"}, {press_force});
-  const Eigen::VectorXd f_pinch = forces_on({"thumb_distal", "index_distal"},
-                                            {pinch_force, pinch_force});
-  const Eigen::VectorXd f_hold = forces_on({"thumb_distal", "index_distal"},
-                                           {1.4 * pinch_force, 1.4 * pinch_force});
+  const Eigen::VectorXd f_pinch =
+      forces_on({"thumb_distal", "index_distal"}, {pinch_force, pinch_force});
+  const Eigen::VectorXd f_hold =
+      forces_on({"thumb_distal", "index_distal"}, {1.4 * pinch_force, 1.4 * pinch_force});
   const Eigen::VectorXd f0 = no_forces();
   const std::string rs = "right.", ls = "left.";
 

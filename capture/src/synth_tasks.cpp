@@ -16,8 +16,8 @@ const std::vector<std::string>& task_names() {
   return names;
 }
 
-std::unique_ptr<TaskScript> make_task_script(const std::string& task, int index, std::mt19937_64& rng,
-                                             core::ObjectLibrary& objects) {
+std::unique_ptr<TaskScript> make_task_script(const std::string& task, int index,
+                                             std::mt19937_64& rng, core::ObjectLibrary& objects) {
   if (index < 0) {
     throw InputError("task script '" + task + "'",
                      "demonstration index must be >= 0, got " + std::to_string(index));
@@ -289,8 +289,9 @@ HandKey wrap_onto(const HandGeometry& hand, HandKey key, const Eigen::Vector3d& 
                   std::vector<std::string>& touching) {
   // The first link to touch stops the approach (usually the palm; a thumb or finger otherwise).
   key = place_along(hand, key, dir_W, hand.collision_link_names(), body, X_WB, target);
-  const Eigen::VectorXd q_closed = posture_deg(
-      {80, -10, 50, 70}, {{{85, 0, 100, 80}, {85, 0, 100, 80}, {85, 0, 100, 80}, {85, 0, 100, 80}}});
+  const Eigen::VectorXd q_closed =
+      posture_deg({80, -10, 50, 70},
+                  {{{85, 0, 100, 80}, {85, 0, 100, 80}, {85, 0, 100, 80}, {85, 0, 100, 80}}});
   const std::array<std::string, 4> fingers = {"index", "middle", "ring", "little"};
   for (int f = 0; f < 4; ++f) {
     key = close_onto(hand, key, q_closed, {4 + 4 * f, 6 + 4 * f, 7 + 4 * f},
@@ -304,6 +305,28 @@ HandKey wrap_onto(const HandGeometry& hand, HandKey key, const Eigen::Vector3d& 
     if (hand.distance(key, {link}, body, X_WB) < 0.0015) touching.push_back(link);
   }
   return key;
+}
+
+HandKey place_pinch(const HandGeometry& hand, const Eigen::VectorXd& q_open,
+                    const Eigen::VectorXd& q_closed, const Finger& upper,
+                    const std::string& upper_tip, const Finger& lower, const std::string& lower_tip,
+                    const Eigen::Vector3d& c_W, const Eigen::Vector3d& n_W,
+                    const Eigen::Vector3d& f_W, const Body& body, const Eigen::Isometry3d& X_WB,
+                    double target) {
+  Eigen::VectorXd q_ref = 0.5 * (q_open + q_closed);
+  HandKey closed;
+  for (int round = 0; round < 4; ++round) {
+    const HandKey ref{Eigen::Isometry3d::Identity(), q_ref};
+    const Eigen::Vector3d p_U = hand.frame_pose(ref, upper_tip).translation();
+    const Eigen::Vector3d p_L = hand.frame_pose(ref, lower_tip).translation();
+    const Eigen::Vector3d a_H = (p_U - p_L).normalized();
+    const Eigen::Vector3d m_H = 0.5 * (p_U + p_L);
+    const Eigen::Matrix3d R = align_pinch(a_H, n_W, f_W);
+    const HandKey start{make_pose(R, c_W - R * m_H), q_open};
+    closed = pinch_onto(hand, start, q_closed, upper, lower, n_W, body, X_WB, target);
+    q_ref = closed.q;
+  }
+  return closed;
 }
 
 const std::vector<std::string>& force_channel_links() {

@@ -165,6 +165,16 @@ HandKey pinch_onto(const HandGeometry& hand, HandKey key, const Eigen::VectorXd&
                    const Finger& upper, const Finger& lower, const Eigen::Vector3d& n_W,
                    const Body& body, const Eigen::Isometry3d& X_WB, double target);
 
+/// Places a pinch so that the tips of `upper` and `lower` (frames <finger>_tip named by
+/// upper_tip / lower_tip) close on the body around the point c_W along n_W with the fingers
+/// pointing along f_W: orient, pinch_onto, re-orient from the closed posture, a few rounds.
+HandKey place_pinch(const HandGeometry& hand, const Eigen::VectorXd& q_open,
+                    const Eigen::VectorXd& q_closed, const Finger& upper,
+                    const std::string& upper_tip, const Finger& lower, const std::string& lower_tip,
+                    const Eigen::Vector3d& c_W, const Eigen::Vector3d& n_W,
+                    const Eigen::Vector3d& f_W, const Body& body, const Eigen::Isometry3d& X_WB,
+                    double target);
+
 /// The ten tactile channels (hand links) of every hand: thumb_distal, index_distal,
 /// middle_distal, ring_distal, little_distal, thumb_proximal, index_proximal, middle_proximal,
 /// index_middle, palm.

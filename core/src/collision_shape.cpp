@@ -524,4 +524,15 @@ ShapeDistance shape_distance(const CollisionShape& a, const Isometry3d& X_WA,
   return internal::narrow_distance(np, a, X_WA * a.X_BG, b, X_WB * b.X_BG);
 }
 
+std::optional<ShapeDistance> shape_distance_below(const CollisionShape& a, const Isometry3d& X_WA,
+                                                  const CollisionShape& b, const Isometry3d& X_WB,
+                                                  double upper) {
+  internal::Narrowphase np;
+  ShapeDistance out;
+  if (!internal::narrow_distance_below(np, a, X_WA * a.X_BG, b, X_WB * b.X_BG, upper, out)) {
+    return std::nullopt;
+  }
+  return out;
+}
+
 }  // namespace dexpbd::core

@@ -92,6 +92,11 @@ Demonstration sample_demonstration() {
   table.X_WT = pose(0.9, 0.0, 0.73);
   table.size = Eigen::Vector3d(0.8, 1.4, 0.04);
   d.table = table;
+  core::SceneObstacle shelf;
+  shelf.name = "shelf";
+  shelf.size = Eigen::Vector3d(0.3, 0.12, 0.015);
+  shelf.X_WO = pose(0.5, 0.6, 1.1);
+  d.obstacles.push_back(shelf);
 
   ContactSample c;
   c.sample = 3;
@@ -163,6 +168,12 @@ void expect_equal(const Demonstration& a, const Demonstration& b) {
     EXPECT_EQ(a.objects[i].valid, b.objects[i].valid);
     expect_poses_eq(a.objects[i].X_WO, b.objects[i].X_WO, a.objects[i].name);
     EXPECT_EQ(a.objects[i].confidence, b.objects[i].confidence);
+  }
+  ASSERT_EQ(a.obstacles.size(), b.obstacles.size());
+  for (std::size_t i = 0; i < a.obstacles.size(); ++i) {
+    EXPECT_EQ(a.obstacles[i].name, b.obstacles[i].name);
+    EXPECT_EQ(a.obstacles[i].size, b.obstacles[i].size);
+    EXPECT_TRUE(a.obstacles[i].X_WO.isApprox(b.obstacles[i].X_WO, 1e-15));
   }
   ASSERT_EQ(a.table.has_value(), b.table.has_value());
   if (a.table) {

@@ -168,8 +168,8 @@ TEST_F(DexmvRecording, ImportsEveryHandFrame) {
   const HandTrack& h = d.hands[0];
   EXPECT_EQ(h.name, "right");
   EXPECT_EQ(h.hand.side, core::HandSide::kRight);
-  EXPECT_EQ(h.q.size(), 122u);
-  EXPECT_EQ(h.q_valid, std::vector<char>(122, 0));
+  EXPECT_TRUE(h.q.empty());  // keypoints, no joint angles
+  EXPECT_TRUE(h.q_valid.empty());
   EXPECT_EQ(h.wrist_valid, std::vector<char>(122, 1));
   for (const char* f :
        {"wrist", "thumb_tip", "index_tip", "middle_tip", "ring_tip", "little_tip"}) {

@@ -14,11 +14,11 @@
 #include <utility>
 #include <vector>
 
+#include "../test_util.hpp"
 #include "dexpbd/capture/demonstration.hpp"
 #include "dexpbd/capture/dexmv.hpp"
 #include "dexpbd/core/error.hpp"
 #include "dexpbd/core/se3.hpp"
-#include "../test_util.hpp"
 
 namespace dexpbd::capture {
 namespace {
@@ -123,6 +123,18 @@ Demonstration two_hand_demonstration() {
   table.X_WT = odd_pose(0.9, 0.0, 0.73);
   table.size = Eigen::Vector3d(0.8, 1.4, 0.04);
   d.table = table;
+  core::SceneObstacle shelf;
+  shelf.name = "shelf";
+  shelf.size = Eigen::Vector3d(0.3, 0.12, 0.015);
+  shelf.X_WO = odd_pose(0.5, 0.6, 1.1);
+  d.obstacles.push_back(shelf);
+  core::SceneObstacle door;
+  door.name = "door";
+  door.kind = core::SceneObstacle::Kind::kMesh;
+  door.mesh = "meshes/door.stl";
+  door.mesh_scale = Eigen::Vector3d(1.0, 1.5, 0.5);
+  door.X_WO = odd_pose(0.4, 0.7, 1.0);
+  d.obstacles.push_back(door);
 
   ContactSample c;
   c.a = "right.thumb_distal";
@@ -233,6 +245,17 @@ void expect_read_back(const Demonstration& a, const Demonstration& b, bool exact
   if (a.table) {
     expect_pose_eq(a.table->X_WT, b.table->X_WT, exact, "table");
     EXPECT_EQ(a.table->size, b.table->size);
+  }
+  ASSERT_EQ(a.obstacles.size(), b.obstacles.size());
+  for (std::size_t i = 0; i < a.obstacles.size(); ++i) {
+    const core::SceneObstacle& x = a.obstacles[i];
+    const core::SceneObstacle& y = b.obstacles[i];
+    EXPECT_EQ(x.name, y.name);
+    EXPECT_EQ(x.kind, y.kind);
+    EXPECT_EQ(x.size, y.size);
+    EXPECT_EQ(x.mesh, y.mesh);
+    EXPECT_EQ(x.mesh_scale, y.mesh_scale);
+    expect_pose_eq(x.X_WO, y.X_WO, exact, "obstacles[" + std::to_string(i) + "]");
   }
   ASSERT_EQ(a.contacts.size(), b.contacts.size());
   for (std::size_t i = 0; i < a.contacts.size(); ++i) {
@@ -378,9 +401,9 @@ TEST_F(Rawlog, MrptReadsTheFileWithTheExpectedObservations) {
     labels.insert(o.label);
     EXPECT_NEAR(o.time, d.t[6], 1e-7) << o.label;
   }
-  const std::set<std::string> expected = {"right.q",     "right.forces", "left.q",
-                                          "left.wrist",  "bottle",       "bottle.confidence",
-                                          "cap",         "cap.confidence"};
+  const std::set<std::string> expected = {"right.q",    "right.forces",  "left.q",
+                                          "left.wrist", "bottle",        "bottle.confidence",
+                                          "cap",        "cap.confidence"};
   EXPECT_EQ(labels, expected);
   // Sample 0: every stream of the right hand but its forces.
   std::set<std::string> first;

@@ -4,15 +4,18 @@
 #include "dexpbd/capture/synth.hpp"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <iterator>
 #include <numbers>
 #include <set>
 #include <sstream>
 
+#include "../test_util.hpp"
 #include "dexpbd/capture/demonstration.hpp"
 #include "dexpbd/capture/devices.hpp"
 #include "dexpbd/capture/hand_frames.hpp"
@@ -39,8 +42,8 @@ class TestScript : public TaskScript {
     right.hand.side = core::HandSide::kRight;
     right.hand.hand_length = 0.19;
     right.hand.hand_breadth = 0.085;
-    right.force_channels = {"thumb_distal",  "index_distal",  "middle_distal", "ring_distal",
-                            "little_distal", "index_middle",  "index_proximal", "palm",
+    right.force_channels = {"thumb_distal",   "index_distal", "middle_distal",  "ring_distal",
+                            "little_distal",  "index_middle", "index_proximal", "palm",
                             "thumb_proximal", "middle_middle"};
     TrueHandInfo left;
     left.hand.side = core::HandSide::kLeft;
@@ -60,8 +63,8 @@ class TestScript : public TaskScript {
     const double w = 2.0 * std::numbers::pi / duration_;
     Eigen::VectorXd q = Eigen::VectorXd::Zero(20);
     const double flex = 0.5 * (1.0 - std::cos(w * t));  // 0 .. 1, rest at the ends
-    q(0) = 0.6 * flex;          // thumb rotation
-    q(1) = 0.3 * flex - 0.1;    // thumb abduction
+    q(0) = 0.6 * flex;                                  // thumb rotation
+    q(1) = 0.3 * flex - 0.1;                            // thumb abduction
     q(2) = 0.4 * flex;
     q(3) = 0.5 * flex;
     for (int f = 0; f < 4; ++f) {
@@ -112,7 +115,9 @@ class TestScript : public TaskScript {
 };
 
 fs::path scratch(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("dexpbd_synth_test_" + name);
+  // One folder per process: ctest runs the tests of this binary in parallel processes.
+  const fs::path dir =
+      fs::temp_directory_path() / ("dexpbd_synth_test_" + std::to_string(::getpid()) + "_" + name);
   fs::remove_all(dir);
   return dir;
 }
@@ -184,6 +189,7 @@ class SynthDevices : public ::testing::Test {
   static void TearDownTestSuite() {
     delete parsed_;
     delete demo_;
+    fs::remove_all(*dir_);
     delete dir_;
     delete options_;
     delete script_;
@@ -208,8 +214,9 @@ TEST_F(SynthDevices, EveryLogParsesStrictlyWithNothingRejected) {
   // Right hand: raw log + calibration; left hand: calibrated export (+ .header).
   for (const HandSource& h : p.session.hands) {
     ASSERT_TRUE(h.glove.has_value());
-    EXPECT_EQ(h.glove->format, h.hand.side == core::HandSide::kRight ? GloveSource::Format::kRaw
-                                                                     : GloveSource::Format::kExport);
+    EXPECT_EQ(h.glove->format, h.hand.side == core::HandSide::kRight
+                                   ? GloveSource::Format::kRaw
+                                   : GloveSource::Format::kExport);
   }
   std::vector<const ParseReport*> reports{&p.tracker.report, &p.vision.report};
   for (const auto& [side, log] : p.gloves) reports.push_back(&log.report);
@@ -334,8 +341,11 @@ TEST_F(SynthDevices, VisionDropoutsNearTheOptionAndPosesNearTruth) {
   for (std::size_t i = 0; i < det.X_CameraObject.t.size(); ++i) {
     const double t = det.X_CameraObject.t[i] + vision.clock_offset_s;
     const Eigen::Isometry3d X = script_->state(clamp_time(*script_, t)).X_WO[0];
-    sum += (vision.X_WCamera * det.X_CameraObject.values[i]).translation().operator-(
-               X.translation()).squaredNorm();
+    sum += (vision.X_WCamera * det.X_CameraObject.values[i])
+               .translation()
+               .
+               operator-(X.translation())
+               .squaredNorm();
     EXPECT_GT(det.confidence[i], 0.8);
   }
   // 2 mm per axis: 3.5 mm 3-D RMS.
@@ -367,9 +377,10 @@ TEST_F(SynthDevices, GroundTruthRoundTrips) {
   EXPECT_LT((demo.hands[0].q[30] - s.q[0]).norm(), 1e-12);
   EXPECT_LT((demo.objects[0].X_WO[30].translation() - s.X_WO[0].translation()).norm(), 1e-12);
   // The spoon rests on the table: the truth has spoon-table contacts.
-  const auto touching = std::count_if(demo.contacts.begin(), demo.contacts.end(), [](const auto& c) {
-    return (c.a == "spoon" && c.b == "table") || (c.a == "table" && c.b == "spoon");
-  });
+  const auto touching =
+      std::count_if(demo.contacts.begin(), demo.contacts.end(), [](const auto& c) {
+        return (c.a == "spoon" && c.b == "table") || (c.a == "table" && c.b == "spoon");
+      });
   EXPECT_GT(touching, 0);
 }
 
@@ -431,9 +442,8 @@ TEST(Synth, LibertyCsvAndOptionFormatsParse) {
     EXPECT_EQ(h.glove->format, h.hand.side == core::HandSide::kRight ? GloveSource::Format::kExport
                                                                      : GloveSource::Format::kRaw);
   }
-  const PoseStream X_WWrist = apply_tracker_calibration(p.tracker.X_TrackerSensor.at(1),
-                                                        tracker.X_WTracker,
-                                                        p.session.hands[0].X_SensorWrist);
+  const PoseStream X_WWrist = apply_tracker_calibration(
+      p.tracker.X_TrackerSensor.at(1), tracker.X_WTracker, p.session.hands[0].X_SensorWrist);
   double sum = 0.0;
   for (std::size_t i = 0; i < X_WWrist.t.size(); ++i) {
     const double t = clamp_time(script, X_WWrist.t[i] + tracker.clock_offset_s);
@@ -495,7 +505,8 @@ TEST(Synth, SpoonLiftRoundTripThroughImport) {
   // Bound (docs/synth.md#error-budget): wrist 1.4 mm 3-D RMS tracker noise (less after
   // interpolation), 0.26 deg orientation noise over a 0.2 m lever (0.9 mm), glove noise
   // 0.45 deg per joint over three joints and 0.1 m (1.3 mm): fingertips about 2 mm RMS; we
-  // require wrist < 3 mm and fingertips < 5 mm RMS, orientation < 1 deg.
+  // require wrist < 3 mm and fingertips < 5 mm RMS; orientation < 0.5 deg for the wrist and
+  // palm, < 1.5 deg for the fingertips (three noisy joints: sqrt(3) x 0.45 deg).
   for (const HandTrack& truth_hand : truth.hands) {
     const HandTrack* imported_hand = imported.find_hand(truth_hand.name);
     ASSERT_NE(imported_hand, nullptr) << truth_hand.name;
@@ -514,12 +525,78 @@ TEST(Synth, SpoonLiftRoundTripThroughImport) {
       }
       ASSERT_GT(n, static_cast<long>(0.95 * static_cast<double>(a.X_WF.size()))) << frame;
       const double rms_p = std::sqrt(sum_p / static_cast<double>(n));
+      const double rms_r = std::sqrt(sum_r / static_cast<double>(n));
+      std::printf("  %s %s: position RMS %.2f mm, orientation RMS %.2f deg\n",
+                  truth_hand.name.c_str(), frame, 1000.0 * rms_p, rms_r / kDeg);
       EXPECT_LT(rms_p, std::string(frame) == "wrist" ? 0.003 : 0.005) << truth_hand.name << frame;
-      EXPECT_LT(std::sqrt(sum_r / static_cast<double>(n)), 1.0 * kDeg) << truth_hand.name << frame;
+      const bool rigid = std::string(frame) == "wrist" || std::string(frame) == "palm";
+      EXPECT_LT(rms_r, (rigid ? 0.5 : 1.5) * kDeg) << truth_hand.name << frame;
     }
   }
-  EXPECT_GT(contact_agreement(truth, imported), 0.7);
-  EXPECT_GT(contact_agreement(imported, truth), 0.7);
+  const double recall = contact_agreement(truth, imported);
+  const double precision = contact_agreement(imported, truth);
+  std::printf(
+      "  contacts: %zu true, %zu imported; %.0f %% of the true found, %.0f %% of the "
+      "imported true\n",
+      truth.contacts.size(), imported.contacts.size(), 100.0 * recall, 100.0 * precision);
+  EXPECT_GT(recall, 0.7);
+  EXPECT_GT(precision, 0.7);
+}
+
+TEST(Synth, EveryTaskWritesLogsThatParseStrictly) {
+  for (const std::string& task : task_names()) {
+    SynthOptions options;
+    options.task = task;
+    options.demos = 1;
+    options.seed = 21;
+    options.objects_root = kObjects;
+    const std::vector<SynthDemo> demos = synthesize(options, scratch("task_" + task));
+    ASSERT_EQ(demos.size(), 1u) << task;
+    const ParsedSession p = parse_all(demos[0].session);
+    std::vector<const ParseReport*> reports{&p.tracker.report, &p.vision.report};
+    for (const auto& [side, log] : p.gloves) reports.push_back(&log.report);
+    for (const auto& [side, log] : p.tactile) reports.push_back(&log.report);
+    for (const ParseReport* r : reports) {
+      EXPECT_GT(r->read, 0) << task << " " << r->file;
+      EXPECT_EQ(r->rejected, 0) << task << " " << r->file;
+      EXPECT_EQ(r->repaired, 0) << task << " " << r->file;
+    }
+    EXPECT_EQ(p.session.trackers.at(0).format, task == "bottle-fridge"
+                                                   ? TrackerSource::Format::kLibertyCsv
+                                                   : TrackerSource::Format::kFastrakAscii);
+    const GroundTruth truth = load_ground_truth(demos[0].ground_truth);
+    EXPECT_EQ(truth.task, task);
+    EXPECT_FALSE(truth.segments.empty()) << task;
+    EXPECT_EQ(load_demonstration(truth.demonstration).num_samples(),
+              static_cast<std::size_t>(truth.samples));
+  }
+}
+
+TEST(SynthCommand, WritesDemosAndReportAndRejectsBadArguments) {
+  const fs::path out = scratch("command");
+  const test::CommandRun ok = test::run_dexpbd(
+      "synth --task spoon-lift --demos 1 --seed 4 -o " + (out / "demos").string() + " --datasets " +
+      std::string(DEXPBD_DATASETS_DIR) + " --report " + (out / "report.json").string());
+  ASSERT_EQ(ok.exit_code, 0) << ok.output;
+  EXPECT_NE(ok.output.find("spoon-lift_000"), std::string::npos) << ok.output;
+  const core::Json report = core::read_json_file(out / "report.json");
+  EXPECT_EQ(report["command"], "synth");
+  ASSERT_EQ(report["demos"].size(), 1u);
+  EXPECT_EQ(report["demos"][0]["name"], "spoon-lift_000");
+  EXPECT_GT(report["demos"][0]["duration_s"].get<double>(), 1.0);
+  EXPECT_TRUE(fs::exists(report["demos"][0]["session"].get<std::string>()));
+  EXPECT_TRUE(fs::exists(out / "demos" / "spoon-lift_000" / "truth.json"));
+
+  const test::CommandRun unknown =
+      test::run_dexpbd("synth --task juggle --demos 1 -o " + (out / "x").string());
+  EXPECT_EQ(unknown.exit_code, 2) << unknown.output;
+  EXPECT_NE(unknown.output.find("juggle"), std::string::npos) << unknown.output;
+  EXPECT_NE(unknown.output.find("bottle-open"), std::string::npos) << unknown.output;
+  const test::CommandRun none =
+      test::run_dexpbd("synth --task spoon-lift --demos 0 -o " + (out / "x").string());
+  EXPECT_EQ(none.exit_code, 2) << none.output;
+  EXPECT_NE(none.output.find("--demos"), std::string::npos) << none.output;
+  EXPECT_FALSE(fs::exists(out / "x"));
 }
 
 }  // namespace

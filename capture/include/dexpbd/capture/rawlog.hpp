@@ -34,9 +34,10 @@ void export_rawlog(const Demonstration& demo, const std::filesystem::path& path)
 /// identity poses). Throws InputError naming the file and the record index for a file that cannot
 /// be opened, corrupt or truncated gzip data, a record that is not an MRPT object or ends early,
 /// a rawlog that was not written by dexpbd (record 0 is not a comment whose JSON has
-/// "format": "dexpbd.demonstration.rawlog", an unsupported format_version), malformed metadata, an unexpected observation (unknown label, wrong class,
-/// duplicate, timestamp other than the sample's, wrong number of values), a record count other
-/// than 1 + the number of samples; then checks every rule of validate().
+/// "format": "dexpbd.demonstration.rawlog", an unsupported format_version), malformed metadata, an
+/// unexpected observation (unknown label, wrong class, duplicate, timestamp other than the
+/// sample's, wrong number of values), a record count other than 1 + the number of samples; then
+/// checks every rule of validate().
 Demonstration import_rawlog(const std::filesystem::path& path);
 
 /// What MRPT's own reader (mrpt::obs::CRawlog::loadFromRawLogFile) finds in a rawlog file.

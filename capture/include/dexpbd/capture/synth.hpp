@@ -90,8 +90,8 @@ struct SensorOptions {
   double glove_rate_hz = 90.0;
   double glove_noise_counts = 0.6;    ///< RMS, before quantisation to integer counts
   double glove_cross_coupling = 0.3;  ///< thumb rotation bleeding into the abduction sensor
-  GloveFormat right_glove = GloveFormat::kRaw;     ///< raw log + calibration JSON
-  GloveFormat left_glove = GloveFormat::kExport;   ///< calibrated export + ".header"
+  GloveFormat right_glove = GloveFormat::kRaw;    ///< raw log + calibration JSON
+  GloveFormat left_glove = GloveFormat::kExport;  ///< calibrated export + ".header"
   // Wrist trackers.
   /// kAuto: Liberty CSV for bottle-fridge, Fastrak ASCII for the other tasks.
   TrackerFormat tracker_format = TrackerFormat::kAuto;
@@ -99,7 +99,7 @@ struct SensorOptions {
   double liberty_rate_hz = 240.0;  ///< Liberty, per sensor
   double tracker_position_noise_m = 0.0008;  ///< RMS per axis (Fastrak spec: 0.08 cm)
   double tracker_angle_noise_rad = 0.15 * 3.14159265358979323846 / 180.0;  ///< RMS per axis
-  double tracker_latency_s = 0.004;  ///< Fastrak: 4 ms
+  double tracker_latency_s = 0.004;                                        ///< Fastrak: 4 ms
   // Tactile glove (FSR, 10-bit ADC).
   double tactile_rate_hz = 100.0;
   double tactile_hysteresis = 0.08;   ///< max relative excess of unloading over loading readings
@@ -111,10 +111,10 @@ struct SensorOptions {
   double vision_dropout = 0.05;            ///< probability a detection is missing
   double vision_latency_s = 0.033;
   /// A hand's palm closer than this to an object occludes it (0 disables occlusion).
-  double vision_occlusion_radius_m = 0.10;
+  double vision_occlusion_radius_m = 0.15;
   double vision_occluded_dropout = 0.25;  ///< dropout probability while occluded
   // Clocks.
-  double clock_jitter_s = 0.0005;  ///< host timestamp jitter (RMS)
+  double clock_jitter_s = 0.0005;    ///< host timestamp jitter (RMS)
   double clock_offset_max_s = 0.05;  ///< per-device clock offsets drawn in [-max, max]
 
   core::Json to_json() const;
@@ -126,16 +126,16 @@ struct SynthOptions {
   std::uint64_t seed = 1;
   std::filesystem::path objects_root;  ///< datasets/objects
   SensorOptions sensors;
-  double rate_hz = 25.0;  ///< ground-truth timeline (and the sessions' import rate)
+  double rate_hz = 25.0;             ///< ground-truth timeline (and the sessions' import rate)
   double contact_threshold = 0.005;  ///< [m], the session's and the ground truth's
 };
 
 struct SynthDemo {
-  std::string name;                    ///< e.g. "spoon-lift_000"
-  std::filesystem::path directory;     ///< DIR/<name>
-  std::filesystem::path session;       ///< DIR/<name>/session.json
-  std::filesystem::path ground_truth;  ///< DIR/<name>/truth.json
-  std::filesystem::path truth_demo;    ///< DIR/<name>/truth_demo.json
+  std::string name;                          ///< e.g. "spoon-lift_000"
+  std::filesystem::path directory;           ///< DIR/<name>
+  std::filesystem::path session;             ///< DIR/<name>/session.json
+  std::filesystem::path ground_truth;        ///< DIR/<name>/truth.json
+  std::filesystem::path truth_demo;          ///< DIR/<name>/truth_demo.json
   std::vector<std::filesystem::path> files;  ///< every file written, in DIR/<name>
   double duration_s = 0.0;
 };

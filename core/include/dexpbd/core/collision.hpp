@@ -112,6 +112,12 @@ ShapeContact penetration_depth(const CollisionShape& a, const Eigen::Isometry3d&
                                const CollisionShape& b, const Eigen::Isometry3d& X_WB);
 ShapeDistance shape_distance(const CollisionShape& a, const Eigen::Isometry3d& X_WA,
                              const CollisionShape& b, const Eigen::Isometry3d& X_WB);
+/// shape_distance when the distance is below `upper` [m], nullopt otherwise. Much faster for
+/// meshes far apart: FCL prunes its BVH traversal with the bound.
+std::optional<ShapeDistance> shape_distance_below(const CollisionShape& a,
+                                                  const Eigen::Isometry3d& X_WA,
+                                                  const CollisionShape& b,
+                                                  const Eigen::Isometry3d& X_WB, double upper);
 
 // ---------------------------------------------------------------------------------------------
 // Robot
