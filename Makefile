@@ -19,12 +19,19 @@ configure: deps $(BUILD)/CMakeCache.txt
 build: configure
 	cmake --build $(BUILD) -j $(JOBS)
 
-# Main job: what the most complete stage does today (the world model): describe the default
-# robot and the bundled scene, solve a collision-free bimanual pre-grasp with multi-frame IK
-# (both palms above the bottle and the spoon), and check the result for collisions and
-# clearances. Reports land in $(WORK)/.
+# Main job: the pipeline as far as it is built. Capture: six spoon-lift demonstrations recorded
+# by the simulated rig (raw device logs + ground truth), imported into synchronised
+# demonstrations with contacts, and the real DexMV recording imported. World model: describe
+# the default robot and the bundled scene, solve a collision-free bimanual pre-grasp with
+# multi-frame IK (both palms above the bottle and the spoon), and check the result for
+# collisions and clearances. Outputs and reports land in $(WORK)/.
 demo: build
 	@mkdir -p $(WORK)
+	$(DEXPBD) synth --task spoon-lift --demos 6 --seed 1 -o $(WORK)/raw --report $(WORK)/synth_report.json
+	$(DEXPBD) import $(WORK)/raw/* -o $(WORK)/demos --report $(WORK)/import_report.json
+	$(DEXPBD) import datasets/demos/dexmv_relocate_mustard -o $(WORK)/dexmv \
+	  --report $(WORK)/import_dexmv_report.json
+	$(DEXPBD) rawlog export $(WORK)/demos/spoon-lift_000.json -o $(WORK)/spoon-lift_000.rawlog
 	$(DEXPBD) info datasets/robots/bimanual_lwr4_allegro.json --report $(WORK)/robot_info.json
 	$(DEXPBD) info datasets/scenes/table_three_objects.json --report $(WORK)/scene_info.json
 	$(DEXPBD) ik datasets/scenes/table_three_objects.json \
@@ -40,6 +47,7 @@ test: build
 bench: build
 	$(BUILD)/bench/kinematics_bench --benchmark_repetitions=1
 	$(BUILD)/bench/collision_bench --benchmark_repetitions=1
+	$(BUILD)/bench/import_bench --benchmark_repetitions=1
 
 test-asan: deps
 	cmake -S . -B $(ASAN_BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DDEXPBD_SANITIZE=ON \
@@ -49,7 +57,7 @@ test-asan: deps
 	  ctest --output-on-failure -j $(JOBS)
 
 format:
-	find core apps tests bench -name '*.cpp' -o -name '*.hpp' | xargs clang-format -i
+	find core capture apps tests bench -name '*.cpp' -o -name '*.hpp' | xargs clang-format -i
 
 clean:
 	rm -rf $(BUILD) $(ASAN_BUILD)
