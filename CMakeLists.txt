@@ -50,6 +50,8 @@ set(DEXPBD_DATASETS_DIR "${CMAKE_CURRENT_SOURCE_DIR}/datasets")
 
 add_subdirectory(core)
 add_subdirectory(capture)
+add_subdirectory(segmentation)
+add_subdirectory(constraints)
 add_subdirectory(apps)
 
 if(DEXPBD_BUILD_TESTS)

@@ -33,9 +33,9 @@ class WanderScript final : public capture::synth::TaskScript {
     for (core::HandSide side : {core::HandSide::kLeft, core::HandSide::kRight}) {
       capture::synth::TrueHandInfo info;
       info.hand.side = side;
-      info.force_channels = {"thumb_distal",   "index_distal",  "middle_distal", "ring_distal",
-                             "little_distal",  "thumb_proximal", "index_middle", "index_proximal",
-                             "middle_proximal", "palm"};
+      info.force_channels = {
+          "thumb_distal",   "index_distal", "middle_distal",  "ring_distal",     "little_distal",
+          "thumb_proximal", "index_middle", "index_proximal", "middle_proximal", "palm"};
       hands_.push_back(info);
       const core::KinematicModel model = core::build_human_hand(info.hand);
       lower_.push_back(model.lower_limits());
@@ -48,9 +48,9 @@ class WanderScript final : public capture::synth::TaskScript {
       const auto model = library.get(objects[i].second);
       Eigen::Isometry3d X_WO = Eigen::Isometry3d::Identity();
       // Resting on the table (top at z = 0) at its lowest vertex.
-      X_WO.translation() = Eigen::Vector3d(0.45 + 0.12 * static_cast<double>(i),
-                                           -0.2 + 0.2 * static_cast<double>(i),
-                                           -model->mesh->bounds().first.z());
+      X_WO.translation() =
+          Eigen::Vector3d(0.45 + 0.12 * static_cast<double>(i), -0.2 + 0.2 * static_cast<double>(i),
+                          -model->mesh->bounds().first.z());
       X_WO_.push_back(X_WO);
       // Above the centre of mass at the height of the object's top.
       Eigen::Vector3d top = X_WO * model->frame("com").X_OF.translation();
@@ -71,10 +71,12 @@ class WanderScript final : public capture::synth::TaskScript {
       const double u = 0.05 * t + 0.4 * static_cast<double>(h);
       const double x = u - std::floor(u);
       const std::size_t i = static_cast<std::size_t>(3.0 * x) % 3;
-      Eigen::Vector3d p = tops_[i] + Eigen::Vector3d(0.02 * std::sin(2.0 * t), 0.02 * std::cos(1.7 * t),
-                                                     0.03 + 0.03 * std::sin(1.3 * t + phase));
-      const Eigen::Quaterniond q(Eigen::AngleAxisd(0.3 * std::sin(0.5 * t), Eigen::Vector3d::UnitZ()) *
-                                 Eigen::AngleAxisd(kPi / 2.0, Eigen::Vector3d::UnitY()));
+      Eigen::Vector3d p =
+          tops_[i] + Eigen::Vector3d(0.02 * std::sin(2.0 * t), 0.02 * std::cos(1.7 * t),
+                                     0.03 + 0.03 * std::sin(1.3 * t + phase));
+      const Eigen::Quaterniond q(
+          Eigen::AngleAxisd(0.3 * std::sin(0.5 * t), Eigen::Vector3d::UnitZ()) *
+          Eigen::AngleAxisd(kPi / 2.0, Eigen::Vector3d::UnitY()));
       s.X_WWrist.push_back(core::make_pose(p + Eigen::Vector3d(0.0, 0.0, 0.12), q));
       s.forces.push_back(Eigen::VectorXd::Constant(10, 2.0 * c));
     }

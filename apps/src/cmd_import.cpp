@@ -72,8 +72,7 @@ int run_import(const ImportArgs& args) {
   Progress progress("import", static_cast<long>(inputs.size()), "recordings");
   long done = 0;
   for (const auto& [kind, path] : inputs) {
-    const fs::path objects_root =
-        args.datasets.empty() ? locate_objects_root(path) : fs::path(args.datasets);
+    const fs::path objects_root = resolve_objects_root(args.datasets, path);
     options.objects_root = objects_root;
     capture::Demonstration demo;
     if (kind == InputKind::kSession) {
@@ -94,9 +93,9 @@ int run_import(const ImportArgs& args) {
     capture::save_demonstration(demo, out);
 
     std::printf("%s: %zu samples (%.2f s at %g Hz), %zu hands, %zu objects, %zu contacts -> %s\n",
-                demo.name.c_str(), demo.num_samples(),
-                demo.num_samples() > 0 ? demo.t.back() : 0.0, demo.rate_hz, demo.hands.size(),
-                demo.objects.size(), demo.contacts.size(), out.string().c_str());
+                demo.name.c_str(), demo.num_samples(), demo.num_samples() > 0 ? demo.t.back() : 0.0,
+                demo.rate_hz, demo.hands.size(), demo.objects.size(), demo.contacts.size(),
+                out.string().c_str());
     if (demo.import_report.contains("devices")) {
       for (const core::Json& d : demo.import_report["devices"]) {
         const int rejected = d.value("rejected", 0), repaired = d.value("repaired", 0),
@@ -141,8 +140,9 @@ void register_import(CLI::App& app, CommandBody& slot) {
       ->required();
   cmd->add_option("-o,--output", args->output, "Output folder (one <name>.json per input)")
       ->required();
-  cmd->add_option("--report", args->report, "Write a JSON report (per device: read, rejected, "
-                                            "repaired, gaps; the timeline; contacts)");
+  cmd->add_option("--report", args->report,
+                  "Write a JSON report (per device: read, rejected, "
+                  "repaired, gaps; the timeline; contacts)");
   cmd->add_flag("--strict", args->strict,
                 "Stop at the first bad record or over-long gap, naming file and line (default)");
   cmd->add_flag("--lenient", args->lenient,
@@ -160,8 +160,8 @@ void register_import(CLI::App& app, CommandBody& slot) {
       ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--no-contacts", args->no_contacts, "Skip contact computation");
   cmd->add_option("--datasets", args->datasets,
-                  "Object library folder (default: the nearest datasets/objects above each "
-                  "input)");
+                  "Datasets or object library folder (default: the nearest datasets/objects "
+                  "above each input, the working directory or the executable)");
 }
 
 }  // namespace dexpbd::app

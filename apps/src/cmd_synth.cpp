@@ -27,31 +27,7 @@ struct SynthArgs {
   double rate_hz = 25.0;
 };
 
-// --datasets may name the datasets folder or its objects folder; default: the nearest
-// datasets/objects above the working directory, else above the executable.
-fs::path objects_root(const std::string& datasets) {
-  if (datasets.empty()) {
-    try {
-      return locate_objects_root(fs::current_path());
-    } catch (const InputError&) {
-      // Fall back to the datasets the executable was built with (build/apps/dexpbd).
-      std::error_code ec;
-      const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-      if (ec) throw;
-      try {
-        return locate_objects_root(exe.parent_path());
-      } catch (const InputError&) {
-        throw InputError("--datasets",
-                         "no datasets/objects folder above the working directory or the "
-                         "dexpbd executable; pass --datasets DIR");
-      }
-    }
-  }
-  const fs::path dir(datasets);
-  if (!fs::is_directory(dir)) throw InputError("--datasets " + datasets, "not a folder");
-  if (fs::is_directory(dir / "objects")) return dir / "objects";
-  return dir;
-}
+fs::path objects_root(const std::string& datasets) { return resolve_objects_root(datasets); }
 
 int run_synth(const SynthArgs& args) {
   capture::synth::SynthOptions options;

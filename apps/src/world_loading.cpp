@@ -29,6 +29,30 @@ fs::path locate_objects_root(const fs::path& start) {
                    "no datasets/objects folder found above this file; pass --datasets DIR");
 }
 
+fs::path resolve_objects_root(const std::string& datasets_option, const fs::path& start) {
+  if (!datasets_option.empty()) {
+    const fs::path dir(datasets_option);
+    if (!fs::is_directory(dir)) throw InputError("--datasets " + datasets_option, "not a folder");
+    if (fs::is_directory(dir / "objects")) return dir / "objects";
+    return dir;
+  }
+  std::vector<fs::path> starts;
+  if (!start.empty()) starts.push_back(start);
+  starts.push_back(fs::current_path());
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) starts.push_back(exe.parent_path());  // the datasets the executable was built with
+  for (const fs::path& s : starts) {
+    try {
+      return locate_objects_root(s);
+    } catch (const InputError&) {
+    }
+  }
+  throw InputError("--datasets",
+                   "no datasets/objects folder above the input, the working directory or the "
+                   "dexpbd executable; pass --datasets DIR");
+}
+
 LoadedWorld load_world(const fs::path& path, const std::string& objects_root) {
   LoadedWorld world;
   if (!is_scene_file(path)) {

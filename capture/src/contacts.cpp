@@ -43,8 +43,7 @@ Eigen::Vector3d pair_normal(const core::ShapeDistance& sd, const core::Collision
                             const Eigen::Isometry3d& X_BA, const core::CollisionShape& b) {
   const Eigen::Vector3d d = sd.p_WA - sd.p_WB;
   if (d.norm() > 1e-9) return sd.distance > 0.0 ? d.normalized() : (-d).normalized();
-  const core::ShapeContact pc =
-      core::penetration_depth(a, X_BA, b, Eigen::Isometry3d::Identity());
+  const core::ShapeContact pc = core::penetration_depth(a, X_BA, b, Eigen::Isometry3d::Identity());
   return pc.colliding ? Eigen::Vector3d(-pc.nhat_AB_W) : Eigen::Vector3d::UnitZ();
 }
 
@@ -65,14 +64,10 @@ constexpr double kAxisRadius = 1e-6;
 // penetrating pairs alike, with exact witness points: the surface point q and the capsule's
 // surface point a - radius * n towards it. Only when the axis itself reaches the surface does
 // FCL's penetration query decide.
-std::optional<ContactSample> capsule_contact_in_body(const core::CollisionShape& capsule,
-                                                     const core::CollisionShape& axis,
-                                                     const Eigen::Isometry3d& X_BC,
-                                                     const Eigen::Vector3d& p0,
-                                                     const Eigen::Vector3d& p1, double radius,
-                                                     const core::WorldBody& body,
-                                                     const Eigen::Isometry3d& X_WB,
-                                                     double threshold) {
+std::optional<ContactSample> capsule_contact_in_body(
+    const core::CollisionShape& capsule, const core::CollisionShape& axis,
+    const Eigen::Isometry3d& X_BC, const Eigen::Vector3d& p0, const Eigen::Vector3d& p1,
+    double radius, const core::WorldBody& body, const Eigen::Isometry3d& X_WB, double threshold) {
   const double capsule_bound = 0.5 * (p1 - p0).norm() + radius;
   const Eigen::Vector3d centre = 0.5 * (p0 + p1);
   const std::vector<core::CollisionShape>& pieces = body.distance_shapes();
@@ -137,8 +132,8 @@ Eigen::Isometry3d capsule_frame(const Eigen::Vector3d& p0, const Eigen::Vector3d
 // `far` is set when the whole object is higher than the threshold above the plane.
 std::optional<ContactSample> above_table_contact(const std::vector<Eigen::Vector3d>& hull_O,
                                                  const Eigen::Isometry3d& X_WO,
-                                                 const core::SceneTable& table,
-                                                 double threshold, bool& far) {
+                                                 const core::SceneTable& table, double threshold,
+                                                 bool& far) {
   far = false;
   const Eigen::Isometry3d X_TO = table.X_WT.inverse() * X_WO;
   double lowest = std::numeric_limits<double>::infinity();
@@ -154,8 +149,8 @@ std::optional<ContactSample> above_table_contact(const std::vector<Eigen::Vector
     far = true;
     return std::nullopt;
   }
-  const bool over_top = std::abs(p_TLow.x()) <= 0.5 * table.size.x() &&
-                        std::abs(p_TLow.y()) <= 0.5 * table.size.y();
+  const bool over_top =
+      std::abs(p_TLow.x()) <= 0.5 * table.size.x() && std::abs(p_TLow.y()) <= 0.5 * table.size.y();
   if (!over_top || lowest < -0.5 * table.size.z()) return std::nullopt;
   ContactSample c;
   c.distance = lowest;
@@ -170,8 +165,7 @@ std::optional<ContactSample> above_table_contact(const std::vector<Eigen::Vector
 std::optional<ContactSample> capsule_body_contact(const Eigen::Vector3d& p0_W,
                                                   const Eigen::Vector3d& p1_W, double radius,
                                                   const core::WorldBody& body,
-                                                  const Eigen::Isometry3d& X_WB,
-                                                  double threshold) {
+                                                  const Eigen::Isometry3d& X_WB, double threshold) {
   const Eigen::Isometry3d X_BW = X_WB.inverse();
   const Eigen::Vector3d p0 = X_BW * p0_W, p1 = X_BW * p1_W;
   const double length = (p1 - p0).norm();
@@ -179,8 +173,8 @@ std::optional<ContactSample> capsule_body_contact(const Eigen::Vector3d& p0_W,
       {core::Shape::capsule(radius, length), Eigen::Isometry3d::Identity(), "segment"});
   const core::CollisionShape axis = core::make_collision_shape(
       {core::Shape::capsule(kAxisRadius, length), Eigen::Isometry3d::Identity(), "axis"});
-  return capsule_contact_in_body(capsule, axis, capsule_frame(p0, p1), p0, p1, radius, body,
-                                 X_WB, threshold);
+  return capsule_contact_in_body(capsule, axis, capsule_frame(p0, p1), p0, p1, radius, body, X_WB,
+                                 threshold);
 }
 
 std::optional<ContactSample> body_body_contact(const core::WorldBody& a,
@@ -313,8 +307,7 @@ std::vector<ContactSample> compute_contacts(const Demonstration& demo,
         for (const MovingBody& m : moving) {
           if (!m.track->valid[k]) continue;
           const Eigen::Isometry3d& X_WO = m.track->X_WO[k];
-          if ((X_WO * m.p_OS - X_WC.translation()).norm() - m.radius - bound >=
-              options.threshold) {
+          if ((X_WO * m.p_OS - X_WC.translation()).norm() - m.radius - bound >= options.threshold) {
             continue;
           }
           const Eigen::Isometry3d X_OC = X_WO.inverse() * X_WC;

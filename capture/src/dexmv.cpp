@@ -1,7 +1,5 @@
 #include "dexpbd/capture/dexmv.hpp"
 
-#include "dexpbd/capture/contacts.hpp"
-
 #include <Eigen/SVD>
 #include <algorithm>
 #include <array>
@@ -15,6 +13,7 @@
 #include <utility>
 #include <vector>
 
+#include "dexpbd/capture/contacts.hpp"
 #include "dexpbd/capture/npy.hpp"
 #include "dexpbd/core/collision.hpp"
 #include "dexpbd/core/error.hpp"
@@ -393,10 +392,10 @@ Demonstration import_dexmv(const fs::path& dir, const DexmvImportOptions& option
   const std::vector<Segment> segments = finger_segments();
   for (std::size_t k = 0; k < num; ++k) {
     for (const Segment& s : segments) {
-      std::optional<ContactSample> c =
-          capsule_body_contact(keypoint(p_W[k], chain, s.finger, s.joint),
-                          keypoint(p_W[k], chain, s.finger, s.joint + 1), options.finger_radius,
-                          body, track.X_WO[k], options.contact_threshold);
+      std::optional<ContactSample> c = capsule_body_contact(
+          keypoint(p_W[k], chain, s.finger, s.joint),
+          keypoint(p_W[k], chain, s.finger, s.joint + 1), options.finger_radius, body,
+          track.X_WO[k], options.contact_threshold);
       if (!c) continue;
       c->sample = static_cast<int>(k);
       c->a = hand.name + "." + s.name;

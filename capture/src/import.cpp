@@ -38,8 +38,8 @@ struct DeviceEntry {
   double clock_offset_s = 0.0;
   ParseReport report;
   bool vision = false;
-  int gaps = 0;       // gaps longer than the limit inside the timeline (streams, not vision)
-  int samples = 0;    // valid samples on the timeline
+  int gaps = 0;     // gaps longer than the limit inside the timeline (streams, not vision)
+  int samples = 0;  // valid samples on the timeline
   int missing = 0;
 };
 
@@ -295,10 +295,10 @@ Demonstration import_session(const Session& session, const ImportOptions& option
   // A declared device without a single sample on the timeline is an error in strict mode.
   for (const DeviceEntry& e : devices) {
     if (e.samples == 0 && strict) {
-      throw InputError(e.file.string(),
-                       "the " + e.device + " log has no sample inside the timeline [" +
-                           format_seconds(t_begin) + ", " + format_seconds(t_end) +
-                           "] s (check its clock_offset_s in the session)");
+      throw InputError(e.file.string(), "the " + e.device +
+                                            " log has no sample inside the timeline [" +
+                                            format_seconds(t_begin) + ", " + format_seconds(t_end) +
+                                            "] s (check its clock_offset_s in the session)");
     }
   }
 
@@ -306,8 +306,9 @@ Demonstration import_session(const Session& session, const ImportOptions& option
   int contact_count = 0;
   if (options.contacts && (!demo.objects.empty())) {
     if (options.objects_root.empty()) {
-      throw InputError(session.name, "the session tracks objects: an objects folder is needed "
-                                     "for their meshes (ImportOptions::objects_root)");
+      throw InputError(session.name,
+                       "the session tracks objects: an objects folder is needed "
+                       "for their meshes (ImportOptions::objects_root)");
     }
     core::ObjectLibrary library(options.objects_root);
     ContactOptions contact_options;

@@ -553,10 +553,10 @@ Skeleton read_metadata(const std::string& text, const std::string& file) {
     r.fail("format", std::string("not a dexpbd demonstration rawlog (expected \"format\": \"") +
                          kFormatName + "\")");
   }
-  r.object(j, "",
-           {"format", "format_version", "schema_version", "name", "task", "rate_hz", "time_epoch",
-            "t", "hands", "objects", "table", "obstacles", "num_contacts", "provenance",
-            "import_report"});
+  r.object(
+      j, "",
+      {"format", "format_version", "schema_version", "name", "task", "rate_hz", "time_epoch", "t",
+       "hands", "objects", "table", "obstacles", "num_contacts", "provenance", "import_report"});
   if (!j["format_version"].is_number_integer() ||
       j["format_version"].get<std::int64_t>() != kRawlogFormatVersion) {
     r.fail("format_version", "unsupported format_version " + j["format_version"].dump() +

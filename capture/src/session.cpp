@@ -228,9 +228,8 @@ VisionSource read_vision(const Reader& r, const Json& j, const std::string& e) {
     TrackedObject o;
     o.name = r.string(objects[i]["name"], member(ei, "name"));
     o.object_id = r.string(objects[i]["object_id"], member(ei, "object_id"));
-    o.label = objects[i].contains("label")
-                  ? r.string(objects[i]["label"], member(ei, "label"))
-                  : o.name;
+    o.label =
+        objects[i].contains("label") ? r.string(objects[i]["label"], member(ei, "label")) : o.name;
     if (o.name == "table") r.fail(member(ei, "name"), "'table' is reserved for the table");
     if (!names.insert(o.name).second) {
       r.fail(member(ei, "name"), "duplicate object name '" + o.name + "'");
@@ -245,8 +244,8 @@ VisionSource read_vision(const Reader& r, const Json& j, const std::string& e) {
 
 Session read_session(const Reader& r, const Json& j) {
   const std::vector<std::string> keys = {
-      "schema_version", "name",     "task",    "rate_hz", "max_gap_s", "contact_threshold_m",
-      "start_s",        "end_s",    "hands",   "trackers", "vision",   "table",
+      "schema_version", "name",  "task",  "rate_hz",  "max_gap_s", "contact_threshold_m",
+      "start_s",        "end_s", "hands", "trackers", "vision",    "table",
       "obstacles"};
   r.object(j, "", keys, {"schema_version", "name", "hands"});
   const Json& version = j["schema_version"];
@@ -295,8 +294,8 @@ Session read_session(const Reader& r, const Json& j) {
       if (s.find_tracker(h.tracker) == nullptr) {
         std::string known;
         for (const TrackerSource& t : s.trackers) known += (known.empty() ? "" : ", ") + t.name;
-        r.fail(e + ".tracker.name", "unknown tracker '" + h.tracker + "' (declared: " +
-                                        (known.empty() ? "none" : known) + ")");
+        r.fail(e + ".tracker.name", "unknown tracker '" + h.tracker +
+                                        "' (declared: " + (known.empty() ? "none" : known) + ")");
       }
       if (!stations.insert({h.tracker, h.station}).second) {
         r.fail(e + ".tracker.station", "station " + std::to_string(h.station) + " of '" +
@@ -327,7 +326,6 @@ Session read_session(const Reader& r, const Json& j) {
   return s;
 }
 
-
 }  // namespace
 
 Session load_session(const fs::path& path) {
@@ -352,8 +350,8 @@ void save_session(const Session& s, const fs::path& path) {
   for (const TrackerSource& t : s.trackers) {
     j["trackers"].push_back(
         {{"name", t.name},
-         {"format", t.format == TrackerSource::Format::kFastrakAscii ? "fastrak-ascii"
-                                                                      : "liberty-csv"},
+         {"format",
+          t.format == TrackerSource::Format::kFastrakAscii ? "fastrak-ascii" : "liberty-csv"},
          {"file", t.file.generic_string()},
          {"unit", unit_name(t.unit)},
          {"X_WTracker", core::pose_to_json(t.X_WTracker)},

@@ -29,8 +29,9 @@ std::unique_ptr<TaskScript> make_bottle_open(int index, std::mt19937_64& rng,
   const double twist = deg(uniform(rng, 35.0, 90.0));
   const double hold_height = uniform(rng, 0.08, 0.12);
   const double hold_pitch = deg(uniform(rng, -8.0, 8.0));
-  const double pinch_yaw = deg(uniform(rng, -20.0, 20.0));
-  const double pinch_tilt = deg(uniform(rng, 55.0, 70.0));
+  const double pinch_heading = deg(uniform(rng, -35.0, -15.0));
+  const double pinch_pitch = deg(uniform(rng, 5.0, 15.0));
+  const double index_flex = uniform(rng, -5.0, 5.0);
   const double pinch_force = uniform(rng, 2.0, 4.0);
   const double wrap_force = uniform(rng, 2.0, 5.0);
   const Eigen::Vector3d right_rest_p(0.62 + uniform(rng, -0.03, 0.03),
@@ -79,69 +80,87 @@ std::unique_ptr<TaskScript> make_bottle_open(int index, std::mt19937_64& rng,
   HandPath left_leave(left_hold);
   left_leave.to(left_pre, 0.0, 0.45).to(left_rest, 0.35, 1.0);
 
-  // ---- right hand: thumb-index pinch across the cap, fingers pointing down
-  const Eigen::VectorXd q_pinch_open = posture_deg(
-      {45, 15, 0, 0}, {{{0, 0, 45, 30}, {30, 0, 60, 40}, {40, 0, 70, 40}, {45, 0, 70, 40}}});
-  const Eigen::VectorXd q_pinch_closed = posture_deg(
-      {80, 0, 50, 60}, {{{75, 0, 60, 35}, {30, 0, 60, 40}, {40, 0, 70, 40}, {45, 0, 70, 40}}});
-  const Eigen::Vector3d f_W =
-      Eigen::Vector3d(std::sin(pinch_tilt), 0.0, -std::cos(pinch_tilt));  // fingers: down, ahead
-  const Eigen::Vector3d c_W = X_WCap0 * Eigen::Vector3d(0.0, 0.0, 0.6 * cap_height);
+  // ---- right hand: thumb-index pinch of the cap from above, hand pronated (palm down), index
+  // on the far side, thumb opposed on the near side, middle/ring/little curled out of the way.
+  const Eigen::Vector3d c_W = X_WCap0 * Eigen::Vector3d(0.0, 0.0, 0.55 * cap_height);
   const Eigen::Vector3d p_WAxis = X_WCap0.translation();  // on the bottle's (vertical) axis
   const Eigen::Vector3d z_W = Eigen::Vector3d::UnitZ();
-  // The bottle is not rotationally symmetric below the cap: take the first pinch direction (the
-  // drawn one, then steps of 20 deg about the axis) whose hand clears the bottle over the twist.
-  // Candidates: the drawn direction, then steps of 10 deg either side up to 60 deg (the hand
-  // stays on the teacher's side); the first that clears, else the one with the best clearance.
-  double pinch_azimuth = 0.0;
+  const Finger index_finger{{4, 6, 7}, {"index_distal"}};
+  const Finger thumb{{0, 2, 3}, {"thumb_distal"}};
+  const std::vector<std::string> tips = {"index_distal", "thumb_distal"};
+  // Candidates: heading offsets about the drawn heading, wrist pitch, curl of the other fingers.
+  // The first that clears the bottle and the cap (but for the two fingertips) over the whole
+  // twist, also with the fingers ajar, wins; else the one with the best clearance.
+  const std::array<double, 5> heading_offsets{0.0, 10.0, -10.0, 20.0, -20.0};
+  const std::array<double, 3> pitch_offsets{0.0, 10.0, -8.0};
+  const std::array<std::array<double, 4>, 2> curls{{{40, 0, 100, 70}, {25, 0, 100, 80}}};
+  double best_score = -1e9, pinch_heading_used = pinch_heading, pinch_pitch_used = pinch_pitch;
   HandKey right_pinch;
-  Eigen::Vector3d f_used = f_W;
-  double best_score = -1e9;
-  for (int attempt = 0; attempt < 13; ++attempt) {
-    const double azimuth = deg(10.0 * ((attempt + 1) / 2) * (attempt % 2 ? 1.0 : -1.0));
-    const Eigen::Matrix3d R_az = Eigen::AngleAxisd(azimuth, z_W).matrix();
-    const Eigen::Vector3d f_az = R_az * f_W;
-    const Eigen::Vector3d n_az =
-        Eigen::AngleAxisd(pinch_yaw, f_az).matrix() * (R_az * Eigen::Vector3d::UnitY());
-    const HandKey candidate = place_pinch(
-        right, q_pinch_open, q_pinch_closed,
-        {{4, 6, 7}, {"index_distal", "index_middle", "index_proximal"}}, "index_tip",
-        {{0, 2, 3}, {"thumb_distal"}}, "thumb_tip", c_W, n_az, f_az, cap_body, X_WCap0, kTouch);
-    double clearance = 1.0;
-    for (int i = 0; i <= 8; ++i) {
-      const Eigen::Isometry3d X = rotation_about(p_WAxis, z_W, twist * i / 8.0);
-      const HandKey k{X * candidate.X_WWrist, candidate.q};
-      clearance = std::min(clearance, right.distance_except(k, {}, bottle_body, X_WBottle));
-      clearance = std::min(clearance, right.distance_except(k, {"thumb_distal", "index_distal"},
-                                                            cap_body, X * X_WCap0) -
-                                          0.0025);
+  Eigen::VectorXd q_ajar;
+  bool cleared = false;
+  for (const auto& curl : curls) {
+    const std::array<double, 4> middle{curl[0], 0, curl[2], curl[3]};
+    const std::array<double, 4> ring{curl[0] + 5, 0, curl[2], curl[3]};
+    const std::array<double, 4> little{curl[0] + 10, 0, curl[2], curl[3]};
+    const Eigen::VectorXd q_open =
+        posture_deg({45, 20, 5, 5}, {{{20 + index_flex, 0, 35, 15}, middle, ring, little}});
+    const Eigen::VectorXd q_closed =
+        posture_deg({80, 0, 45, 50}, {{{50 + index_flex, 0, 60, 30}, middle, ring, little}});
+    for (double dp : pitch_offsets) {
+      for (double dh : heading_offsets) {
+        const double heading = pinch_heading + deg(dh);
+        const double pitch = pinch_pitch + deg(dp);
+        const Eigen::Vector3d h_W(std::cos(heading), std::sin(heading), 0.0);
+        const HandKey candidate =
+            place_top_pinch(right, q_open, q_closed, index_finger, "index_tip", thumb, "thumb_tip",
+                            c_W, h_W, pitch, true, cap_body, X_WCap0, kTouch);
+        Eigen::VectorXd q_a = candidate.q;
+        q_a[0] -= deg(25.0);
+        q_a[4] -= deg(20.0);
+        q_a[6] -= deg(15.0);
+        const HandKey ajar{candidate.X_WWrist, q_a};
+        double clearance = 1.0;
+        for (int i = 0; i <= 8; ++i) {
+          const Eigen::Isometry3d X = rotation_about(p_WAxis, z_W, twist * i / 8.0);
+          const HandKey k{X * candidate.X_WWrist, candidate.q};
+          clearance =
+              std::min(clearance, right.distance_except(k, {}, bottle_body, X_WBottle) - 0.002);
+          clearance =
+              std::min(clearance, right.distance_except(k, tips, cap_body, X * X_WCap0) + 0.0005);
+        }
+        clearance =
+            std::min(clearance, right.distance_except(ajar, {}, bottle_body, X_WBottle) - 0.002);
+        clearance = std::min(clearance, right.distance_except(ajar, {}, cap_body, X_WCap0) - 0.002);
+        // Both fingertips (not another phalanx) must hold the cap.
+        const double tip_gap =
+            std::max(right.distance(candidate, {"index_distal"}, cap_body, X_WCap0),
+                     right.distance(candidate, {"thumb_distal"}, cap_body, X_WCap0));
+        const double score = std::min(clearance, 0.001 - tip_gap);
+        if (score > best_score) {
+          best_score = score;
+          right_pinch = candidate;
+          q_ajar = q_a;
+          pinch_heading_used = heading;
+          pinch_pitch_used = pitch;
+        }
+        if (score > 0.0) {
+          cleared = true;
+          break;
+        }
+      }
+      if (cleared) break;
     }
-    // Both fingertips (not another phalanx) must hold the cap.
-    const double tips = std::max(right.distance(candidate, {"index_distal"}, cap_body, X_WCap0),
-                                 right.distance(candidate, {"thumb_distal"}, cap_body, X_WCap0));
-    const double score = std::min(clearance, 0.001 - tips);
-    if (score > best_score) {
-      best_score = score;
-      right_pinch = candidate;
-      pinch_azimuth = azimuth;
-      f_used = f_az;
-    }
-    if (score > 0.0) break;
+    if (cleared) break;
   }
   const HandKey right_rest{
       make_pose(wrist_rotation(deg(10.0), deg(10.0), 0.0), right_rest_p),
       posture_deg({30, 10, 15, 15},
                   {{{20, 0, 25, 15}, {25, 0, 30, 15}, {30, 0, 30, 15}, {35, 0, 30, 15}}})};
-  // Slightly opened pinch (index and thumb swung back by 20 deg): clear of cap and shoulder.
-  Eigen::VectorXd q_ajar = right_pinch.q;
-  q_ajar[0] -= deg(20.0);
-  q_ajar[4] -= deg(20.0);
+  // Fingers ajar over the cap, lowered onto it from above, then closed.
   const HandKey right_open_at_cap{right_pinch.X_WWrist, q_ajar};
-  // Approach backwards along the fingers (and a little from above), fingers ajar.
-  const HandKey right_pre{
-      shifted(right_pinch.X_WWrist, -0.06 * f_used + Eigen::Vector3d(0.0, 0.0, 0.02)), q_ajar};
+  const HandKey right_pre{shifted(right_pinch.X_WWrist, Eigen::Vector3d(0.0, 0.0, 0.05)), q_ajar};
+  const HandKey right_via{shifted(right_pre.X_WWrist, Eigen::Vector3d(-0.06, -0.08, 0.04)), q_ajar};
   HandPath right_reach(right_rest);
-  const HandKey right_via{shifted(right_pre.X_WWrist, Eigen::Vector3d(-0.05, -0.08, 0.05)), q_ajar};
   right_reach.to(right_via, 0.0, 0.45)
       .to(right_pre, 0.35, 0.7)
       .to(right_open_at_cap, 0.6, 0.88)
@@ -149,16 +168,14 @@ std::unique_ptr<TaskScript> make_bottle_open(int index, std::mt19937_64& rng,
   const Eigen::Isometry3d X_turn = rotation_about(p_WAxis, z_W, twist);
   const HandKey right_turned{X_turn * right_pinch.X_WWrist, right_pinch.q};
   const HandKey right_opened{right_turned.X_WWrist, q_ajar};
-  // Leave as it came: backwards along the (turned) fingers and up.
-  const HandKey right_up{shifted(right_turned.X_WWrist, X_turn.linear() * (-0.06 * f_used) +
-                                                            Eigen::Vector3d(0.0, 0.0, 0.03)),
-                         q_ajar};
-  HandPath right_leave(right_turned);
+  // Leave upwards with the fingers ajar, then back to rest.
+  const HandKey right_up{shifted(right_turned.X_WWrist, Eigen::Vector3d(0.0, 0.0, 0.06)), q_ajar};
   const HandKey right_away{shifted(right_up.X_WWrist, Eigen::Vector3d(-0.05, -0.08, 0.03)), q_ajar};
+  HandPath right_leave(right_turned);
   right_leave.to(right_opened, 0.05, 0.3)
-      .to(right_up, 0.25, 0.5)
-      .to(right_away, 0.4, 0.7)
-      .to(right_rest, 0.5, 1.0);
+      .to(right_up, 0.25, 0.55)
+      .to(right_away, 0.45, 0.75)
+      .to(right_rest, 0.55, 1.0);
 
   // ---- script
   std::vector<TrueHandInfo> hands = {hand_info(core::HandSide::kRight),
@@ -259,9 +276,12 @@ std::unique_ptr<TaskScript> make_bottle_open(int index, std::mt19937_64& rng,
   params["twist_deg"] = twist * 180.0 / kPi;
   params["hold_height_m"] = hold_height;
   params["hold_pitch_deg"] = hold_pitch * 180.0 / kPi;
-  params["pinch_yaw_deg"] = pinch_yaw * 180.0 / kPi;
-  params["pinch_azimuth_deg"] = pinch_azimuth * 180.0 / kPi;
-  params["pinch_tilt_deg"] = pinch_tilt * 180.0 / kPi;
+  params["pinch_heading_drawn_deg"] = pinch_heading * 180.0 / kPi;
+  params["pinch_heading_deg"] = pinch_heading_used * 180.0 / kPi;
+  params["pinch_pitch_drawn_deg"] = pinch_pitch * 180.0 / kPi;
+  params["pinch_pitch_deg"] = pinch_pitch_used * 180.0 / kPi;
+  params["index_flexion_offset_deg"] = index_flex;
+  params["pinch_clearance_m"] = best_score;
   params["pinch_force_N"] = pinch_force;
   params["wrap_force_N"] = wrap_force;
   params["wrap_links"] = wrap_links;

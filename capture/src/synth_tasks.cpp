@@ -329,6 +329,43 @@ HandKey place_pinch(const HandGeometry& hand, const Eigen::VectorXd& q_open,
   return closed;
 }
 
+HandKey place_top_pinch(const HandGeometry& hand, const Eigen::VectorXd& q_open,
+                        const Eigen::VectorXd& q_closed, const Finger& upper,
+                        const std::string& upper_tip, const Finger& lower,
+                        const std::string& lower_tip, const Eigen::Vector3d& c_W,
+                        const Eigen::Vector3d& heading_W, double pitch, bool level_axis,
+                        const Body& body, const Eigen::Isometry3d& X_WB, double target) {
+  const Eigen::Vector3d z_W = Eigen::Vector3d::UnitZ();
+  const Eigen::Vector3d h_W = (heading_W - heading_W.dot(z_W) * z_W).normalized();
+  const Eigen::Matrix3d R0 = wrist_rotation(std::atan2(h_W.y(), h_W.x()), pitch, 0.0);
+  Eigen::VectorXd q_ref = 0.5 * (q_open + q_closed);
+  HandKey closed;
+  for (int round = 0; round < 3; ++round) {
+    const HandKey ref{Eigen::Isometry3d::Identity(), q_ref};
+    const Eigen::Vector3d p_U = hand.frame_pose(ref, upper_tip).translation();
+    const Eigen::Vector3d p_L = hand.frame_pose(ref, lower_tip).translation();
+    const Eigen::Vector3d m_H = 0.5 * (p_U + p_L);
+    // Level the tip-to-tip axis, then turn it about the vertical onto the heading.
+    const Eigen::Vector3d a_W = R0 * (p_U - p_L).normalized();
+    if (!level_axis) {
+      const HandKey start{make_pose(R0, c_W - R0 * m_H), q_open};
+      closed = pinch_onto(hand, start, q_closed, upper, lower, a_W, body, X_WB, target);
+      q_ref = closed.q;
+      continue;
+    }
+    Eigen::Vector3d a_flat = a_W - a_W.dot(z_W) * z_W;
+    DEXPBD_DEMAND(a_flat.norm() > 0.2, "place_top_pinch: the tip-to-tip axis is near vertical");
+    a_flat.normalize();
+    const Eigen::Matrix3d R_level = Eigen::Quaterniond::FromTwoVectors(a_W, a_flat).matrix();
+    const double turn = std::atan2(a_flat.cross(h_W).dot(z_W), a_flat.dot(h_W));
+    const Eigen::Matrix3d R = rot_z(turn) * R_level * R0;
+    const HandKey start{make_pose(R, c_W - R * m_H), q_open};
+    closed = pinch_onto(hand, start, q_closed, upper, lower, h_W, body, X_WB, target);
+    q_ref = closed.q;
+  }
+  return closed;
+}
+
 const std::vector<std::string>& force_channel_links() {
   static const std::vector<std::string> links = {
       "thumb_distal",   "index_distal",   "middle_distal",   "ring_distal",  "little_distal",

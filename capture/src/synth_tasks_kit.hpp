@@ -175,6 +175,19 @@ HandKey place_pinch(const HandGeometry& hand, const Eigen::VectorXd& q_open,
                     const Eigen::Vector3d& f_W, const Body& body, const Eigen::Isometry3d& X_WB,
                     double target);
 
+/// A pinch from above (hand pronated, palm down): the wrist is oriented with the fingers along
+/// the horizontal unit `heading_W` pitched down by `pitch`. With `level_axis`, the hand is then
+/// turned so that the tip-to-tip axis (upper tip minus lower tip, at the reference posture) is
+/// horizontal and along heading_W (`upper` on the far side); without, the orientation is kept
+/// and the pinch closes along the hand's own tip-to-tip axis. The tips' midpoint goes to c_W and
+/// pinch_onto closes both fingers along that axis. Re-oriented from the closed posture.
+HandKey place_top_pinch(const HandGeometry& hand, const Eigen::VectorXd& q_open,
+                        const Eigen::VectorXd& q_closed, const Finger& upper,
+                        const std::string& upper_tip, const Finger& lower,
+                        const std::string& lower_tip, const Eigen::Vector3d& c_W,
+                        const Eigen::Vector3d& heading_W, double pitch, bool level_axis,
+                        const Body& body, const Eigen::Isometry3d& X_WB, double target);
+
 /// The ten tactile channels (hand links) of every hand: thumb_distal, index_distal,
 /// middle_distal, ring_distal, little_distal, thumb_proximal, index_proximal, middle_proximal,
 /// index_middle, palm.

@@ -8,8 +8,8 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <nlohmann/json.hpp>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <sstream>
 
@@ -52,14 +52,18 @@ class ImportSession : public ::testing::Test {
             std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
-    X_WTracker_ = core::make_pose(Eigen::Vector3d(0.3, -0.4, -0.1),
-                                  Eigen::Quaterniond(Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitZ())));
-    X_SensorWrist_ = core::make_pose(Eigen::Vector3d(0.0, 0.01, -0.025), Eigen::Quaterniond::Identity());
-    X_WRight_ = core::make_pose(Eigen::Vector3d(0.5, 0.1, 0.3),
-                                Eigen::Quaterniond(Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitX())));
+    X_WTracker_ =
+        core::make_pose(Eigen::Vector3d(0.3, -0.4, -0.1),
+                        Eigen::Quaterniond(Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitZ())));
+    X_SensorWrist_ =
+        core::make_pose(Eigen::Vector3d(0.0, 0.01, -0.025), Eigen::Quaterniond::Identity());
+    X_WRight_ =
+        core::make_pose(Eigen::Vector3d(0.5, 0.1, 0.3),
+                        Eigen::Quaterniond(Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitX())));
     X_WLeft_ = core::make_pose(Eigen::Vector3d(0.5, 0.8, 0.4), Eigen::Quaterniond::Identity());
-    X_WCamera_ = core::make_pose(Eigen::Vector3d(0.0, 0.0, 1.0),
-                                 Eigen::Quaterniond(Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitX())));
+    X_WCamera_ =
+        core::make_pose(Eigen::Vector3d(0.0, 0.0, 1.0),
+                        Eigen::Quaterniond(Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitX())));
     write_glove(dir_ / "glove_right.txt", {});
     write_tactile();
     write_tracker(dir_ / "fastrak.txt", false);
@@ -136,7 +140,8 @@ class ImportSession : public ::testing::Test {
     core::KinematicData data(hand);
     data.X_WRoot = X_WRight_;
     core::forward_kinematics(hand, data, expected_q(0));
-    const Eigen::Vector3d centre = data.X_WL[static_cast<std::size_t>(*hand.find_link("index_distal"))].translation();
+    const Eigen::Vector3d centre =
+        data.X_WL[static_cast<std::size_t>(*hand.find_link("index_distal"))].translation();
     const Eigen::Vector3d p_OCom = can_->frame("com").X_OF.translation();
     const auto X_WO_at = [&](double d) {
       Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
@@ -395,9 +400,9 @@ TEST_F(ImportSession, DeviceOutsideTheTimelineIsAnError) {
 
 TEST_F(ImportSession, CommandWritesDemonstrationAndReport) {
   const fs::path out = dir_ / "out";
-  const auto r = test::run_dexpbd("import " + dir_.string() + " -o " + out.string() +
-                                  " --datasets " + kObjects.string() + " --report " +
-                                  (dir_ / "r.json").string());
+  const auto r =
+      test::run_dexpbd("import " + dir_.string() + " -o " + out.string() + " --datasets " +
+                       kObjects.string() + " --report " + (dir_ / "r.json").string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("test_demo: 51 samples"), std::string::npos) << r.output;
   const Demonstration d = load_demonstration(out / "test_demo.json");
@@ -418,8 +423,8 @@ TEST_F(ImportSession, CommandWritesDemonstrationAndReport) {
                                     out.string() + " --datasets " + kObjects.string());
   EXPECT_EQ(bad.exit_code, 2);
   EXPECT_NE(bad.output.find("glove_right.txt:53"), std::string::npos) << bad.output;
-  const auto missing = test::run_dexpbd("import " + (dir_ / "nothing").string() + " -o " +
-                                        out.string());
+  const auto missing =
+      test::run_dexpbd("import " + (dir_ / "nothing").string() + " -o " + out.string());
   EXPECT_EQ(missing.exit_code, 2);
   EXPECT_NE(missing.output.find("no such file or folder"), std::string::npos) << missing.output;
 }

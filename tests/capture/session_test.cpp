@@ -30,8 +30,9 @@ Session example_session() {
   t.name = "fastrak";
   t.file = "tracker.txt";
   t.unit = LengthUnit::kCentimetre;
-  t.X_WTracker = core::make_pose(Eigen::Vector3d(0.1, -0.2, -0.3),
-                                 Eigen::Quaterniond(Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitZ())));
+  t.X_WTracker =
+      core::make_pose(Eigen::Vector3d(0.1, -0.2, -0.3),
+                      Eigen::Quaterniond(Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitZ())));
   t.clock_offset_s = -0.004;
   s.trackers.push_back(t);
   HandSource right;
@@ -40,7 +41,8 @@ Session example_session() {
   right.glove = GloveSource{GloveSource::Format::kRaw, "glove.txt", "glove_cal.json", 0.5};
   right.tracker = "fastrak";
   right.station = 2;
-  right.X_SensorWrist = core::make_pose(Eigen::Vector3d(0.0, 0.0, -0.03), Eigen::Quaterniond::Identity());
+  right.X_SensorWrist =
+      core::make_pose(Eigen::Vector3d(0.0, 0.0, -0.03), Eigen::Quaterniond::Identity());
   right.tactile = TactileSource{"tactile.txt", "tactile_cal.json", 0.25};
   s.hands.push_back(right);
   HandSource left;
@@ -155,8 +157,13 @@ TEST_F(SessionFile, ErrorsNameFileAndElement) {
        "vision.objects[1].name: duplicate object name 'spoon'"},
       {[](json& j) { j["obstacles"][0]["name"] = "spoon"; },
        "obstacles[0].name: obstacle name 'spoon'"},
-      {[](json& j) { j["obstacles"][0]["box"] = {0.1, -0.1, 0.1}; }, "obstacles[0].box"},
-      {[](json& j) { j["trackers"][0]["X_WTracker"]["position"] = {1, 2}; },
+      {[](json& j) {
+         j["obstacles"][0]["box"] = {0.1, -0.1, 0.1};
+       },
+       "obstacles[0].box"},
+      {[](json& j) {
+         j["trackers"][0]["X_WTracker"]["position"] = {1, 2};
+       },
        "trackers[0].X_WTracker"},
   };
   for (const Case& c : cases) {

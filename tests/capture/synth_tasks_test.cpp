@@ -291,7 +291,7 @@ TEST(TaskScriptRegistry, ListsTheThreeTasksAndRejectsUnknownOnes) {
     for (const auto& name : task_names()) EXPECT_NE(what.find(name), std::string::npos) << what;
   }
   EXPECT_THROW((void)make_task_script("spoon-lift", -1, rng, library), InputError);
-  EXPECT_THROW((void)make_task_script("bottle-fridge", 0, rng, library), InputError);
+  EXPECT_THROW((void)make_task_script("bottle-fridge", -1, rng, library), InputError);
 }
 
 TEST_P(TaskScripts, SameSeedGivesIdenticalStatesAndDifferentIndexDifferentParameters) {
@@ -427,7 +427,8 @@ TEST_P(TaskScripts, IntendedContactsHoldAndHandsDoNotPenetrate) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(AllTasks, TaskScripts, ::testing::Values("spoon-lift"),
+INSTANTIATE_TEST_SUITE_P(AllTasks, TaskScripts,
+                         ::testing::Values("spoon-lift", "bottle-open", "bottle-fridge"),
                          [](const auto& info) {
                            std::string n = info.param;
                            std::replace(n.begin(), n.end(), '-', '_');
@@ -494,11 +495,9 @@ TEST(SpoonLift, HandleTipsUpWhileTheBowlSideRestsOnTheTableThenTheSpoonIsLifted)
   }
 }
 
-// Known failure (docs/synth_tasks.md, "Status"): in some demonstrations the right index's
-// proximal phalanges still penetrate the bottle's shoulder during the pinch or the retreat, and
-// the index may hold the cap with its middle phalanx. Enable together with "bottle-open" in
-// AllTasks once the pinch placement is fixed.
-TEST(BottleOpen, DISABLED_CapTurnsAboutTheBottleAxisWhileTheBottleStaysPut) {
+// The right thumb and index fingertips (distal links, near their tips) hold the cap while it
+// turns about the bottle's axis; the bottle stays put and upright.
+TEST(BottleOpen, CapTurnsAboutTheBottleAxisWhileTheBottleStaysPut) {
   for (int i = 0; i < 3; ++i) {
     const auto s = make("bottle-open", i);
     const World world(*s);
@@ -519,12 +518,86 @@ TEST(BottleOpen, DISABLED_CapTurnsAboutTheBottleAxisWhileTheBottleStaysPut) {
       EXPECT_LT(world.body_distance(st, "cap", "bottle"), 0.005);
       EXPECT_LT(world.distance(st, "right.thumb_distal", "cap"), 0.002);
       EXPECT_LT(world.distance(st, "right.index_distal", "cap"), 0.002);
+      // The fingertip itself (its pad, not a phalanx further up) is on the cap: the tip point
+      // is within 13 mm of the cap's side surface, level with the cap.
+      for (const char* tip : {"index_tip", "thumb_tip"}) {
+        const Eigen::Vector3d p_C = st.X_WO[1].inverse() * world.frame(st, 0, tip).translation();
+        EXPECT_LT(std::abs(p_C.head<2>().norm() - kCapRadius), 0.013) << tip << " t = " << t;
+        EXPECT_GT(p_C.z(), -0.008) << tip << " t = " << t;
+        EXPECT_LT(p_C.z(), kCapHeight + 0.005) << tip << " t = " << t;
+      }
     }
     // Upright bottle (z of its frame along the world vertical) and released at the end.
     EXPECT_GT(a.X_WO[0].linear()(2, 2), std::cos(1.0 * kPi / 180.0));
     const TrueState end = s->state(s->duration());
     EXPECT_GT(world.distance(end, "right.index_distal", "cap"), 0.03);
     EXPECT_GT(world.distance(end, "left.palm", "bottle"), 0.03);
+  }
+}
+
+// The door is reachable from the table and clear of it and of the teacher; the bottle is carried
+// from the table onto the shelf floor without entering the door's boxes and ends upright on it.
+TEST(BottleFridge, BottleGoesFromTheTableOntoTheDoorShelfAroundTheLip) {
+  const std::vector<std::string> boxes = {"door_panel", "shelf_floor", "shelf_lip",
+                                          "shelf_side_left", "shelf_side_right"};
+  for (int i = 0; i < 3; ++i) {
+    const auto s = make("bottle-fridge", i);
+    const World world(*s);
+    for (const auto& name : boxes) EXPECT_TRUE(world.is_body(name)) << name;
+    const double angle = s->parameters().at("door_angle_deg").get<double>();
+    EXPECT_GE(angle, 60.0);
+    EXPECT_LE(angle, 110.0);
+    // Clear of the table and of the teacher standing at its near right corner (a torso box);
+    // the shelf within arm's reach of the teacher's right shoulder.
+    const TrueState start = s->state(0.0), end = s->state(s->duration());
+    const core::CollisionShape torso =
+        core::make_box_body("torso", Eigen::Vector3d(0.25, 0.40, 0.80),
+                            Eigen::Isometry3d::Identity())
+            .collision.front();
+    Eigen::Isometry3d X_WTorso = Eigen::Isometry3d::Identity();
+    X_WTorso.translation() = Eigen::Vector3d(0.08, -0.78, 1.25);
+    for (const auto& name : boxes) {
+      EXPECT_GT(world.body_distance(start, name, "table"), 0.01) << name;
+      EXPECT_GT(world.shapes_distance({torso}, X_WTorso, name, world.body_pose(start, name)), 0.05)
+          << name;
+    }
+    const Eigen::Vector3d shoulder(0.12, -0.88, 1.35);
+    EXPECT_LT((end.X_WO[0].translation() - shoulder).norm(), 0.75) << "demo " << i;
+    EXPECT_LT((start.X_WO[0].translation() - shoulder).norm(), 0.80) << "demo " << i;
+    // Start on the table, end upright on the shelf floor, released.
+    EXPECT_LT(world.body_distance(start, "bottle", "table"), 0.002);
+    EXPECT_GT(world.body_distance(start, "bottle", "table"), -0.001);
+    EXPECT_LT(world.body_distance(end, "bottle", "shelf_floor"), 0.002);
+    EXPECT_GT(world.body_distance(end, "bottle", "shelf_floor"), -0.001);
+    EXPECT_GT(end.X_WO[0].linear()(2, 2), std::cos(5.0 * kPi / 180.0));
+    EXPECT_GT(world.distance(end, "right.index_distal", "bottle"), 0.02);
+    EXPECT_GT(world.distance(end, "right.thumb_distal", "bottle"), 0.02);
+    // Neither the bottle nor any hand link enters the door's boxes by more than 2 mm.
+    for (double t = 0.0; t <= s->duration(); t += 0.05) {
+      const TrueState st = s->state(t);
+      const auto X_WL = world.links(st, 0);
+      for (const auto& name : boxes) {
+        EXPECT_GT(world.body_distance(st, "bottle", name), -0.002)
+            << "demo " << i << " t = " << t << ": bottle in " << name;
+        for (int l = 0; l < world.hand(0).num_links(); ++l) {
+          EXPECT_GT(world.link_distance(X_WL, 0, l, name, world.body_pose(st, name)), -0.002)
+              << "demo " << i << " t = " << t << ": right." << world.hand(0).links()[l].name
+              << " in " << name;
+        }
+      }
+    }
+    // The bottle rides rigidly with the right wrist from the carry to the end of the place.
+    const auto& carry = s->segments()[segment_index(*s, "carry")];
+    const auto& place = s->segments()[segment_index(*s, "place")];
+    const TrueState c0 = s->state(carry.begin_s), c1 = s->state(place.end_s);
+    const Eigen::Isometry3d X_a = c0.X_WWrist[0].inverse() * c0.X_WO[0];
+    const Eigen::Isometry3d X_b = c1.X_WWrist[0].inverse() * c1.X_WO[0];
+    EXPECT_LT((X_a.matrix() - X_b.matrix()).cwiseAbs().maxCoeff(), 1e-9);
+    // Lifted above the lip while entering the shelf: at the start of the place the bottle is
+    // above the lip's top.
+    const TrueState p0 = s->state(place.begin_s);
+    EXPECT_GT(world.body_distance(p0, "bottle", "shelf_floor"),
+              s->parameters().at("lip_height_m").get<double>() + 0.015);
   }
 }
 

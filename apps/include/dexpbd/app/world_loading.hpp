@@ -36,6 +36,12 @@ LoadedWorld load_world(const std::filesystem::path& path, const std::string& obj
 /// The nearest `datasets/objects` folder at or above `start`; InputError when there is none.
 std::filesystem::path locate_objects_root(const std::filesystem::path& start);
 
+/// The object library for a command's `--datasets` option: the option may name a datasets
+/// folder or its objects folder; when empty, the nearest datasets/objects above `start`, else
+/// above the working directory, else above the dexpbd executable. InputError when none exists.
+std::filesystem::path resolve_objects_root(const std::string& datasets_option,
+                                           const std::filesystem::path& start = {});
+
 /// Reads q.json: {"q": {"joint": value, ...}} (missing joints keep `defaults`) or
 /// {"q": [v0, v1, ...]} with exactly num_dofs values in dof order.
 Eigen::VectorXd read_configuration(const core::KinematicModel& model,

@@ -25,8 +25,7 @@ namespace dexpbd::capture {
 std::optional<ContactSample> capsule_body_contact(const Eigen::Vector3d& p0_W,
                                                   const Eigen::Vector3d& p1_W, double radius,
                                                   const core::WorldBody& body,
-                                                  const Eigen::Isometry3d& X_WB,
-                                                  double threshold);
+                                                  const Eigen::Isometry3d& X_WB, double threshold);
 
 /// Distance between two bodies (shapes in their frames) posed at X_WA and X_WB; nullopt when not
 /// closer than threshold. Same conventions as capsule_body_contact.

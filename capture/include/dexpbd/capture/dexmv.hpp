@@ -46,9 +46,10 @@ struct DexmvImportOptions {
 /// Reads `dir/hand_pose/joints_N.npy` and `dir/object_pose/N.npy` (N the frame number, sorted
 /// numerically; a sample per hand frame, paired with the object file of the same number) and
 /// builds a Demonstration: one HandTrack with measured_frames "wrist", "thumb_tip",
-/// "index_tip", "middle_tip", "ring_tip", "little_tip" (no joint angles: q and q_valid empty), one ObjectTrack (X_WO of the object library's mesh frame: the source's YCB-Video
-/// model frame, centred on the scan's bounding box, is shifted to it), and the contacts, sorted
-/// by sample: a = "<side>.<finger>_<segment>" (e.g. "right.index_distal"; thumb segments
+/// "index_tip", "middle_tip", "ring_tip", "little_tip" (no joint angles: q and q_valid empty), one
+/// ObjectTrack (X_WO of the object library's mesh frame: the source's YCB-Video model frame,
+/// centred on the scan's bounding box, is shifted to it), and the contacts, sorted by sample: a =
+/// "<side>.<finger>_<segment>" (e.g. "right.index_distal"; thumb segments
 /// metacarpal/proximal/distal, fingers proximal/middle/distal), b = object_name. The hand side
 /// ("right"/"left") and the finger order are determined from the keypoint geometry. Throws
 /// InputError naming the file for a missing folder, a malformed .npy, keypoints that are not (21,

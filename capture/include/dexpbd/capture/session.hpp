@@ -74,10 +74,10 @@ struct VisionSource {
 
 struct Session {
   int schema_version = kSessionSchemaVersion;
-  std::string name;  ///< demonstration name (e.g. "spoon-lift_003")
-  std::string task;  ///< task name (e.g. "spoon-lift"); may be empty
-  double rate_hz = 25.0;         ///< timeline rate
-  double max_gap_s = 0.2;        ///< resampling gap limit (see ResampleOptions::max_gap)
+  std::string name;                  ///< demonstration name (e.g. "spoon-lift_003")
+  std::string task;                  ///< task name (e.g. "spoon-lift"); may be empty
+  double rate_hz = 25.0;             ///< timeline rate
+  double max_gap_s = 0.2;            ///< resampling gap limit (see ResampleOptions::max_gap)
   double contact_threshold = 0.005;  ///< [m]
   /// Timeline span on the session clock; when absent, from the earliest to the latest sample
   /// of all devices (a device that does not cover part of it is missing there).

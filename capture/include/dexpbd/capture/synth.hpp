@@ -78,8 +78,8 @@ class TaskScript {
 /// Builds the script of demonstration `index` of `task` with natural variation (object placement,
 /// speed, hand path, grasp) drawn from `rng`. Object meshes/frames come from `objects`.
 /// Throws InputError for an unknown task (listing the known ones).
-std::unique_ptr<TaskScript> make_task_script(const std::string& task, int index, std::mt19937_64& rng,
-                                             core::ObjectLibrary& objects);
+std::unique_ptr<TaskScript> make_task_script(const std::string& task, int index,
+                                             std::mt19937_64& rng, core::ObjectLibrary& objects);
 
 /// Sensor models (defaults and their sources: docs/synth.md#sensor-models).
 struct SensorOptions {

@@ -1,0 +1,9 @@
+add_library(dexpbd_constraints STATIC
+  src/regions.cpp
+  src/region_fit.cpp
+  src/region_json.cpp
+)
+add_library(dexpbd::constraints ALIAS dexpbd_constraints)
+target_include_directories(dexpbd_constraints PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(dexpbd_constraints PUBLIC dexpbd::core dexpbd::capture dexpbd::segmentation)
+dexpbd_warnings(dexpbd_constraints)
