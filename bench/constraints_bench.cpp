@@ -149,9 +149,7 @@ void BM_Fit(benchmark::State& state) {
   times.report(state);
   state.counters["volume"] = volume;
 }
-BENCHMARK(BM_Fit)
-    ->ArgsProduct({{0, 1, 2, 3}, {100, 500, 2000}})
-    ->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Fit)->ArgsProduct({{0, 1, 2, 3}, {100, 500, 2000}})->Unit(benchmark::kMicrosecond);
 
 // The exact reference of the sphere fit.
 void BM_MinimumEnclosingBall(benchmark::State& state) {

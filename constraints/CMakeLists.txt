@@ -1,5 +1,6 @@
 add_library(dexpbd_constraints STATIC
   src/regions.cpp
+  src/frames.cpp
   src/region_fit.cpp
   src/region_json.cpp
 )

@@ -56,8 +56,8 @@ std::unique_ptr<TaskScript> make_bottle_fridge(int index, std::mt19937_64& rng,
   const Eigen::Vector3d right_rest_p(0.36 + uniform(rng, -0.03, 0.03),
                                      -0.86 + uniform(rng, -0.03, 0.03),
                                      0.92 + uniform(rng, -0.02, 0.02));
-  const Eigen::Vector3d left_rest_p(0.42 + uniform(rng, -0.03, 0.03),
-                                    -0.48 + uniform(rng, -0.03, 0.03),
+  const Eigen::Vector3d left_rest_p(0.38 + uniform(rng, -0.03, 0.03),
+                                    -0.28 + uniform(rng, -0.03, 0.03),
                                     0.88 + uniform(rng, -0.02, 0.02));
   std::array<double, 6> dwell{};
   for (double& d : dwell) d = uniform(rng, 0.2, 0.4);
@@ -137,7 +137,7 @@ std::unique_ptr<TaskScript> make_bottle_fridge(int index, std::mt19937_64& rng,
   const HandKey right_above{shifted(right_pinch.X_WWrist, Eigen::Vector3d(0.0, 0.0, 0.06)), q_ajar};
   const HandKey right_open_at{right_pinch.X_WWrist, q_ajar};
   HandPath right_reach(right_rest);
-  right_reach.to(right_above, 0.0, 0.6).to(right_open_at, 0.5, 0.85).to(right_near, 0.8, 1.0);
+  right_reach.to(right_above, 0.0, 0.56).to(right_open_at, 0.47, 0.8).to(right_near, 0.72, 1.0);
 
   // ---- carry: the bottle (with the hand rigidly) rises, moves in front of the shelf above the
   // lip, enters the shelf over the lip and (place) is lowered onto the shelf floor.
@@ -149,11 +149,13 @@ std::unique_ptr<TaskScript> make_bottle_fridge(int index, std::mt19937_64& rng,
     return HandKey{X_WO * X_OWrist, q};
   };
   HandPath carry_path(wrist_of(X_WO0));
-  carry_path.to(wrist_of(X_WO_up), 0.0, 0.35)
-      .to(wrist_of(X_WO_front), 0.2, 0.8)
-      .to(wrist_of(X_WO_over), 0.72, 1.0);
+  carry_path.to(wrist_of(X_WO_up), 0.0, 0.32)
+      .to(wrist_of(X_WO_front), 0.26, 0.67)
+      .to(wrist_of(X_WO_over), 0.6, 1.0);
+  // Lowered onto the shelf floor over the first 70 % of the place; meanwhile the grip eases to
+  // 60 % as the shelf takes the bottle's weight (until the end of the place).
   HandPath place_path(wrist_of(X_WO_over));
-  place_path.to(wrist_of(X_WO_shelf), 0.0, 1.0);
+  place_path.to(wrist_of(X_WO_shelf), 0.0, 0.7);
 
   // ---- release: thumb and index ajar, hand up along the bottle, out of the shelf, to rest
   const HandKey right_placed = wrist_of(X_WO_shelf);
@@ -162,13 +164,13 @@ std::unique_ptr<TaskScript> make_bottle_fridge(int index, std::mt19937_64& rng,
                              q_ajar};
   const HandKey right_out{shifted(right_lifted.X_WWrist, 0.15 * n_W), q_ajar};
   HandPath right_leave(right_placed);
-  right_leave.to(right_released, 0.06, 0.25)
-      .to(right_lifted, 0.2, 0.5)
-      .to(right_out, 0.4, 0.7)
-      .to(right_rest, 0.55, 1.0);
+  right_leave.to(right_released, 0.17, 0.4)
+      .to(right_lifted, 0.33, 0.55)
+      .to(right_out, 0.5, 0.72)
+      .to(right_rest, 0.6, 1.0);
 
   const HandKey left_rest{
-      make_pose(wrist_rotation(deg(-20.0), deg(10.0), 0.0), left_rest_p),
+      make_pose(wrist_rotation(deg(10.0), deg(10.0), 0.0), left_rest_p),
       posture_deg({30, 10, 15, 15},
                   {{{20, 0, 25, 15}, {25, 0, 30, 15}, {30, 0, 30, 15}, {35, 0, 30, 15}}})};
 
@@ -180,6 +182,7 @@ std::unique_ptr<TaskScript> make_bottle_fridge(int index, std::mt19937_64& rng,
       std::vector<TrueObjectInfo>{{"bottle", "006_mustard_bottle"}}, table, door);
   const Eigen::VectorXd f_pinch =
       forces_on({"thumb_distal", "index_distal"}, {pinch_force, pinch_force});
+  const Eigen::VectorXd f_set = 0.6 * f_pinch;
   const Eigen::VectorXd f0 = no_forces();
   using Contacts = std::vector<std::pair<std::string, std::string>>;
   const Contacts tips = {{"right.thumb_distal", "bottle"}, {"right.index_distal", "bottle"}};
@@ -216,11 +219,11 @@ std::unique_ptr<TaskScript> make_bottle_fridge(int index, std::mt19937_64& rng,
       [=](double s, TrueState& st) {
         put(st, 0,
             HandKey{right_pinch.X_WWrist,
-                    right_near.q + window(s, 0.0, 0.6) * (right_pinch.q - right_near.q)});
+                    right_near.q + window(s, 0.0, 0.45) * (right_pinch.q - right_near.q)});
         put(st, 1, left_rest);
         st.X_WO = {X_WO0};
       },
-      f0, f_pinch, {{0.55, 1.0}}, dwell[1], motion[1]);
+      f0, f_pinch, {{0.35, 1.0}}, dwell[1], motion[1]);
   add(
       "carry", tips,
       [=](double s, TrueState& st) {
@@ -238,7 +241,7 @@ std::unique_ptr<TaskScript> make_bottle_fridge(int index, std::mt19937_64& rng,
         put(st, 1, left_rest);
         st.X_WO = {k.X_WWrist * X_OWrist.inverse()};
       },
-      f_pinch, f_pinch, {{0.0, 1.0}}, dwell[3], motion[3]);
+      f_pinch, f_set, {{0.55, 1.0}}, dwell[3], motion[3]);
   add(
       "release", {{"bottle", "shelf_floor"}},
       [=](double s, TrueState& st) {
@@ -246,7 +249,7 @@ std::unique_ptr<TaskScript> make_bottle_fridge(int index, std::mt19937_64& rng,
         put(st, 1, left_rest);
         st.X_WO = {X_WO_shelf};
       },
-      f_pinch, f0, {{0.0, 0.06}}, dwell[4], motion[4]);
+      f_set, f0, {{0.0, 0.2}}, dwell[4], motion[4]);
 
   core::Json params;
   params["index"] = index;

@@ -126,7 +126,7 @@ std::unique_ptr<TaskScript> make_spoon_lift(int index, std::mt19937_64& rng,
   const HandKey right_via{
       shifted(right_contact.X_WWrist, Eigen::Vector3d(-0.04, 0.0, 0.03 + via_height)), q_press};
   HandPath right_reach(right_rest);
-  right_reach.to(right_via, 0.0, 0.55).to(right_pre, 0.4, 0.8).to(right_contact, 0.7, 1.0);
+  right_reach.to(right_via, 0.0, 0.55).to(right_pre, 0.42, 0.8).to(right_contact, 0.68, 1.0);
 
   // ---- left hand: thumb-index pinch on the raised handle (thumb below, index above)
   const Eigen::VectorXd q_pinch_open = posture_deg(
@@ -164,19 +164,19 @@ std::unique_ptr<TaskScript> make_spoon_lift(int index, std::mt19937_64& rng,
                       0.5 * (q_relaxed_l + q_pinch_open)};
   left_via_up.X_WWrist.translation().z() += 0.03;
   HandPath left_reach(left_rest);
-  left_reach.to(left_via_up, 0.0, 0.5).to(left_pre, 0.35, 0.75).to(left_grasp, 0.7, 1.0);
+  left_reach.to(left_via_up, 0.0, 0.5).to(left_pre, 0.4, 0.75).to(left_grasp, 0.65, 1.0);
 
   // ---- lift: left raises the spoon, right releases and returns
   const Eigen::Isometry3d X_WristO_left = left_grasp.X_WWrist.inverse() * X_WO_tilted;
   const HandKey left_lifted{shifted(left_grasp.X_WWrist, Eigen::Vector3d(-0.02, 0.0, lift_height)),
                             left_grasp.q};
   HandPath left_lift(left_grasp);
-  left_lift.to(left_lifted, 0.3, 1.0);
+  left_lift.to(left_lifted, 0.38, 1.0);
   const HandKey right_pressing{X_WO_tilted * X_OWrist_right, q_press};
   const HandKey right_up{shifted(right_pressing.X_WWrist, Eigen::Vector3d(-0.02, 0.0, 0.06)),
                          q_press};
   HandPath right_release(right_pressing);
-  right_release.to(right_up, 0.08, 0.35).to(right_rest, 0.3, 1.0);
+  right_release.to(right_up, 0.16, 0.42).to(right_rest, 0.36, 1.0);
 
   // ---- script
   std::vector<TrueHandInfo> hands = {hand_info(core::HandSide::kRight),
@@ -212,7 +212,7 @@ std::unique_ptr<TaskScript> make_spoon_lift(int index, std::mt19937_64& rng,
   press.segment.name = "press_bowl";
   press.segment.intended_contacts = {{rs + "index_distal", "spoon"}, {"spoon", "table"}};
   press.motion = [=](double s, TrueState& st) {
-    const Eigen::Isometry3d X_WO = pivot.at(tilt * window(s, 0.15, 1.0));
+    const Eigen::Isometry3d X_WO = pivot.at(tilt * window(s, 0.3, 1.0));
     st.X_WO[0] = X_WO;
     st.q[0] = q_press;
     st.X_WWrist[0] = X_WO * X_OWrist_right;
@@ -221,7 +221,7 @@ std::unique_ptr<TaskScript> make_spoon_lift(int index, std::mt19937_64& rng,
   };
   press.force_begin = {f0, f0};
   press.force_end = {f_press, f0};
-  press.force_window = {{{0.0, 0.3}}, {{0.0, 1.0}}};
+  press.force_window = {{{0.0, 0.35}}, {{0.0, 1.0}}};
   script->add_phase(std::move(press), dwell[1], motion[1]);
 
   Phase grasp;
@@ -237,7 +237,7 @@ std::unique_ptr<TaskScript> make_spoon_lift(int index, std::mt19937_64& rng,
   };
   grasp.force_begin = {f_press, f0};
   grasp.force_end = {f_press, f_pinch};
-  grasp.force_window = {{{0.0, 1.0}}, {{0.96, 1.0}}};
+  grasp.force_window = {{{0.0, 1.0}}, {{0.94, 1.0}}};
   script->add_phase(std::move(grasp), dwell[2], motion[2]);
 
   Phase lift;
@@ -254,7 +254,7 @@ std::unique_ptr<TaskScript> make_spoon_lift(int index, std::mt19937_64& rng,
   };
   lift.force_begin = {f_press, f_pinch};
   lift.force_end = {f0, f_hold};
-  lift.force_window = {{{0.0, 0.1}}, {{0.0, 0.3}}};
+  lift.force_window = {{{0.0, 0.2}}, {{0.0, 0.38}}};
   script->add_phase(std::move(lift), dwell[3], motion[3]);
 
   core::Json params;

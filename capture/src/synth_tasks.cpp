@@ -429,15 +429,17 @@ TrueState PhasedScript::state(double t) const {
   std::size_t k = 0;
   while (k + 1 < phases_.size() && t >= phases_[k].segment.end_s) ++k;
   const Phase& p = phases_[k];
-  const double s = min_jerk((t - p.motion_begin) / (p.motion_end - p.motion_begin));
+  // Phase time u (linear in t, clamped): every sub-motion has its own minimum-jerk window in u,
+  // so a sub-motion that ends with the phase is perceptible right up to the following rest.
+  const double u = std::clamp((t - p.motion_begin) / (p.motion_end - p.motion_begin), 0.0, 1.0);
   TrueState st;
   st.q.resize(hands_.size());
   st.X_WWrist.resize(hands_.size());
   st.X_WO.resize(objects_.size());
-  p.motion(s, st);
+  p.motion(u, st);
   st.forces.resize(hands_.size());
   for (std::size_t h = 0; h < hands_.size(); ++h) {
-    const double w = window(s, p.force_window[h][0], p.force_window[h][1]);
+    const double w = window(u, p.force_window[h][0], p.force_window[h][1]);
     st.forces[h] = (p.force_begin[h] + w * (p.force_end[h] - p.force_begin[h])).cwiseMax(0.0);
   }
   return st;

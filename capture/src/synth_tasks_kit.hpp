@@ -27,7 +27,7 @@ inline double deg(double degrees) { return degrees * kPi / 180.0; }
 /// Minimum-jerk time scaling 10x^3 - 15x^4 + 6x^5 of x clamped to [0, 1] (zero velocity and
 /// acceleration at both ends).
 double min_jerk(double x);
-/// min_jerk of s mapped from [a, b] to [0, 1]: a sub-motion inside a segment's progress s.
+/// min_jerk of u mapped from [a, b] to [0, 1]: a sub-motion inside a segment's phase time u.
 double window(double s, double a, double b);
 
 double uniform(std::mt19937_64& rng, double lo, double hi);
@@ -73,7 +73,7 @@ struct HandKey {
 };
 
 /// A path through waypoints; leg i (from waypoint i to i + 1) progresses by
-/// window(s, begin_i, end_i). Overlapping windows blend legs without stopping at via-points.
+/// window(u, begin_i, end_i) of the phase time u. Overlapping windows blend legs without stopping at via-points.
 class HandPath {
  public:
   explicit HandPath(HandKey start);
@@ -197,14 +197,17 @@ Eigen::VectorXd forces_on(const std::vector<std::string>& links,
                           const std::vector<double>& newtons);
 Eigen::VectorXd no_forces();
 
-/// One scripted segment: motion during [motion_begin, motion_end] with progress
-/// s = min_jerk((t - motion_begin) / (motion_end - motion_begin)); still outside.
+/// One scripted segment: motion during [motion_begin, motion_end] at phase time
+/// u = (t - motion_begin) / (motion_end - motion_begin) clamped to [0, 1]; still outside. Every
+/// sub-motion is a window(u, a, b) of its own (minimum jerk in time); a sub-motion that is
+/// active at u = 0 or u = 1 should start or end there (a = 0, b = 1) over a short enough window
+/// that the motion is perceptible right next to the rests (docs/synth_tasks.md, timeline).
 struct Phase {
   TrueSegment segment;
   double motion_begin = 0.0, motion_end = 0.0;
-  /// Fills q, X_WWrist and X_WO of the state at progress s.
-  std::function<void(double s, TrueState&)> motion;
-  /// Per hand: forces at s = 0 and s = 1, blended with window(s, a, b).
+  /// Fills q, X_WWrist and X_WO of the state at phase time u.
+  std::function<void(double u, TrueState&)> motion;
+  /// Per hand: forces at u = 0 and u = 1, blended with window(u, a, b).
   std::vector<Eigen::VectorXd> force_begin, force_end;
   std::vector<std::array<double, 2>> force_window;
 };

@@ -48,8 +48,7 @@ struct Cloud {
   }
 };
 
-void validate(std::span<const Vector3d> points, const RegionFitOptions& options,
-              const char* name) {
+void validate(std::span<const Vector3d> points, const RegionFitOptions& options, const char* name) {
   const std::string where = std::string(name) + ": points";
   if (points.empty()) throw InputError(where, "expected at least one point");
   for (std::size_t i = 0; i < points.size(); ++i) {
@@ -139,6 +138,52 @@ core::RosenbrockOptions rosenbrock_options(const RegionFitOptions& options,
   return o;
 }
 
+// Rosenbrock stalls where several points are active at once (the objectives are maxima over
+// the points, so they have kinks): restarting from the best point with fresh directions, a
+// smaller step and the basis turned by `turn` gets past most of them.
+core::RosenbrockResult minimize_with_restarts(const core::Objective& f, Eigen::VectorXd x0,
+                                              core::RosenbrockOptions o, int restarts) {
+  const Eigen::Index n = x0.size();
+  Eigen::VectorXd step =
+      o.initial_step.size() == 1 ? Eigen::VectorXd::Constant(n, o.initial_step(0)) : o.initial_step;
+  core::RosenbrockResult best;
+  best.x = x0;
+  best.f = kInf;
+  Eigen::MatrixXd Q = Eigen::MatrixXd::Identity(n, n);
+  const Eigen::MatrixXd turn = [&] {
+    // A fixed rotation of the search basis: Householder reflection pair, deterministic.
+    Eigen::VectorXd a = Eigen::VectorXd::LinSpaced(n, 1.0, 2.0);
+    Eigen::VectorXd b = Eigen::VectorXd::LinSpaced(n, 2.0, -1.0);
+    a.normalize();
+    b.normalize();
+    const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(n, n);
+    return Eigen::MatrixXd((I - 2 * a * a.transpose()) * (I - 2 * b * b.transpose()));
+  }();
+  for (int k = 0; k <= restarts; ++k) {
+    const Eigen::VectorXd origin = best.f < kInf ? best.x : x0;
+    // Search y in the turned, scaled basis: x = origin + Q diag(step) y.
+    const auto g = [&](const Eigen::VectorXd& y) { return f(origin + Q * step.cwiseProduct(y)); };
+    core::RosenbrockOptions ok = o;
+    ok.initial_step = Eigen::VectorXd::Ones(n);
+    ok.lower.resize(0);
+    ok.upper.resize(0);
+    const core::RosenbrockResult r = core::minimize_rosenbrock(g, Eigen::VectorXd::Zero(n), ok);
+    const Eigen::VectorXd x = origin + Q * step.cwiseProduct(r.x);
+    const bool improved = r.f < best.f - 1e-12 * std::abs(best.f);
+    if (r.f < best.f) {
+      best.f = r.f;
+      best.x = x;
+    }
+    best.evaluations += r.evaluations;
+    best.stages += r.stages;
+    best.status = r.status;
+    if (!improved && k > 0) break;
+    step *= 0.3;
+    Q = turn * Q;
+  }
+  return best;
+}
+
 // Grows a region by `grow(delta)` with doubling delta until it contains every point: the exact
 // sizes computed from the points can miss a point by a rounding error.
 template <typename Region, typename Grow>
@@ -156,6 +201,12 @@ Region inflate_to_contain(std::span<const Vector3d> points, Region region, doubl
     delta *= 2.0;
   }
   return region;
+}
+
+BoxRegion contain(std::span<const Vector3d> points, const BoxRegion& box, double scale) {
+  return inflate_to_contain(points, box, scale, [&](double d) {
+    return BoxRegion(box.center(), box.rotation(), box.half_extents().array() + d);
+  });
 }
 
 // ------------------------------------------------------------------------------ Welzl
@@ -181,7 +232,8 @@ Ball ball_on(const std::array<Vector3d, 4>& support, int k) {
   const Eigen::VectorXd lambda = G.completeOrthogonalDecomposition().solve(rhs);
   b.center = support[0] + A * lambda;
   for (int i = 0; i < k; ++i) {
-    b.radius2 = std::max(b.radius2, (support[static_cast<std::size_t>(i)] - b.center).squaredNorm());
+    b.radius2 =
+        std::max(b.radius2, (support[static_cast<std::size_t>(i)] - b.center).squaredNorm());
   }
   return b;
 }
@@ -232,29 +284,40 @@ double cylinder_volume(const Cloud& c, const Matrix3d& R, double ox, double oy, 
 
 // ---------------------------------------------------------------------------- cone cut
 
-// Volume of the smallest cone cut with apex origin + R (ax, ay, az) and axis R.col(2); +inf
-// when a point is not strictly in front of the apex.
-double cone_volume(const Cloud& c, const Matrix3d& R, const Vector3d& apex, double eps,
-                   double* tan_out = nullptr, double* near_out = nullptr,
-                   double* far_out = nullptr) {
-  c.transform(R, apex);
-  const double lo = c.w.minCoeff();
-  const double hi = c.w.maxCoeff();
-  if (!(lo > 1e-9 * c.scale)) return kInf;
-  const double tan2 = ((c.u.square() + c.v.square()) / c.w.square()).maxCoeff();
-  double tan = std::sqrt(tan2);
-  double near = lo, far = hi;
+// The cone cut for an axis R.col(2) through origin + R (ox, oy, 0) and tan(half-angle) = k.
+// With t, rho the points' axial and radial coordinates, the apex at axial position s contains
+// every point when s <= t_i - rho_i / k, and the volume falls as s grows, so the apex is
+// s = min_i (t_i - rho_i / k): exact for the given axis and angle.
+struct ConeFit {
+  Vector3d apex;  // in the frame R, relative to the cloud's origin
+  double tan = 0.0, near = 0.0, far = 0.0;
+  double volume = kInf;
+};
+
+// `transformed`: c.u, c.v, c.w already hold the points in (R, ox, oy), and c.v the radii.
+ConeFit cone_for(const Cloud& c, const Matrix3d& R, double ox, double oy, double k, double eps,
+                 bool transformed = false) {
+  ConeFit fit;
+  if (!(k > 0.0 && std::isfinite(k))) return fit;
+  if (!transformed) {
+    c.transform(R, Vector3d(ox, oy, 0.0));
+    c.v = (c.u.square() + c.v.square()).sqrt();
+  }
+  const double s = (c.w - c.v / k).minCoeff();
+  double near = c.w.minCoeff() - s;
+  double far = c.w.maxCoeff() - s;
   if (far - near < 2.0 * eps) {
     const double mid = 0.5 * (near + far);
     near = std::max(0.0, mid - eps);
     far = near + 2.0 * eps;
   }
-  tan = std::max(tan, eps / far);
-  if (!(tan < 1e8)) return kInf;
-  if (tan_out) *tan_out = tan;
-  if (near_out) *near_out = near;
-  if (far_out) *far_out = far;
-  return kPi * tan * tan * (far - near) * (far * far + far * near + near * near) / 3.0;
+  fit.tan = std::max(k, eps / far);
+  fit.near = near;
+  fit.far = far;
+  fit.apex = Vector3d(ox, oy, s);
+  fit.volume =
+      kPi * fit.tan * fit.tan * (far - near) * (far * far + far * near + near * near) / 3.0;
+  return fit;
 }
 
 }  // namespace
@@ -264,14 +327,14 @@ double cone_volume(const Cloud& c, const Matrix3d& R, const Vector3d& apex, doub
 BoxRegion axis_aligned_bounding_box(std::span<const Vector3d> points,
                                     const RegionFitOptions& options) {
   validate(points, options, "axis_aligned_bounding_box");
-  return box_for_rotation(make_cloud(points, options), Matrix3d::Identity(),
-                          options.min_thickness);
+  const Cloud c = make_cloud(points, options);
+  return contain(points, box_for_rotation(c, Matrix3d::Identity(), options.min_thickness), c.scale);
 }
 
 BoxRegion pca_bounding_box(std::span<const Vector3d> points, const RegionFitOptions& options) {
   validate(points, options, "pca_bounding_box");
   const Cloud c = make_cloud(points, options);
-  return box_for_rotation(c, principal_axes(c), options.min_thickness);
+  return contain(points, box_for_rotation(c, principal_axes(c), options.min_thickness), c.scale);
 }
 
 SphereRegion minimum_enclosing_ball(std::span<const Vector3d> points,
@@ -301,17 +364,15 @@ BoxRegion fit_box(std::span<const Vector3d> points, const RegionFitOptions& opti
     const auto f = [&](const Eigen::VectorXd& r) {
       return box_volume(c, R0 * core::rotation_from_vector(r.head<3>()), eps);
     };
-    const core::RosenbrockResult r = core::minimize_rosenbrock(
-        f, Eigen::VectorXd::Zero(3), rosenbrock_options(options, Eigen::VectorXd::Constant(1, 0.2)));
+    const core::RosenbrockResult r =
+        core::minimize_rosenbrock(f, Eigen::VectorXd::Zero(3),
+                                  rosenbrock_options(options, Eigen::VectorXd::Constant(1, 0.2)));
     if (r.f < best) {
       best = r.f;
       best_R = R0 * core::rotation_from_vector(r.x.head<3>());
     }
   }
-  const BoxRegion box = box_for_rotation(c, best_R, eps);
-  return inflate_to_contain(points, box, c.scale, [&](double d) {
-    return BoxRegion(box.center(), box.rotation(), box.half_extents().array() + d);
-  });
+  return contain(points, box_for_rotation(c, best_R, eps), c.scale);
 }
 
 SphereRegion fit_sphere(std::span<const Vector3d> points, const RegionFitOptions& options) {
@@ -321,23 +382,28 @@ SphereRegion fit_sphere(std::span<const Vector3d> points, const RegionFitOptions
     return ((c.x - o.x()).square() + (c.y - o.y()).square() + (c.z - o.z()).square()).maxCoeff();
   };
   // Seed: the centre of the bounding box. The objective (largest distance) is convex but not
-  // smooth; a restart with fresh directions frees a search stalled on a ridge.
+  // smooth: restarts with a turned basis free a search stalled on a kink.
   Vector3d lo = Vector3d::Constant(kInf), hi = -lo;
   for (std::size_t i = 0; i < c.size(); ++i) {
     lo = lo.cwiseMin(c.point(i));
     hi = hi.cwiseMax(c.point(i));
   }
-  Eigen::VectorXd o = 0.5 * (lo + hi);
-  double best = radius2(o);
-  double step = 0.05 * c.scale;
-  for (int restart = 0; restart < 3; ++restart) {
-    const core::RosenbrockResult r = core::minimize_rosenbrock(
-        [&](const Eigen::VectorXd& v) { return radius2(v.head<3>()); }, o,
-        rosenbrock_options(options, Eigen::VectorXd::Constant(1, step)));
-    if (!(r.f < best * (1.0 - 1e-9))) break;
-    best = r.f;
-    o = r.x;
-    step *= 0.1;
+  const core::RosenbrockResult r = minimize_with_restarts(
+      [&](const Eigen::VectorXd& v) { return radius2(v.head<3>()); },
+      Eigen::VectorXd(0.5 * (lo + hi)),
+      rosenbrock_options(options, Eigen::VectorXd::Constant(3, 0.05 * c.scale)), 8);
+  Eigen::VectorXd o = r.x;
+  double best = r.f;
+  if (options.sphere_welzl_seed) {
+    const Ball ball = enclosing_ball(std::vector<Vector3d>(points.begin(), points.end()));
+    const core::RosenbrockResult w = core::minimize_rosenbrock(
+        [&](const Eigen::VectorXd& v) { return radius2(v.head<3>()); },
+        Eigen::VectorXd(ball.center - c.origin),
+        rosenbrock_options(options, Eigen::VectorXd::Constant(3, 1e-3 * c.scale)));
+    if (w.f <= best) {
+      best = w.f;
+      o = w.x;
+    }
   }
   const Vector3d center = c.origin + o.head<3>();
   const double radius = std::max(std::sqrt(best), options.min_thickness);
@@ -364,7 +430,7 @@ CylinderRegion fit_cylinder(std::span<const Vector3d> points, const RegionFitOpt
       return cylinder_volume(c, tilt(R0, v(0), v(1)), v(2), v(3), eps);
     };
     const core::RosenbrockResult r =
-        core::minimize_rosenbrock(f, Eigen::VectorXd::Zero(4), rosenbrock_options(options, step));
+        minimize_with_restarts(f, Eigen::VectorXd::Zero(4), rosenbrock_options(options, step), 2);
     if (r.f < best.volume) {
       best.volume = r.f;
       best.R = tilt(R0, r.x(0), r.x(1));
@@ -398,52 +464,76 @@ ConeCutRegion fit_cone_cut(std::span<const Vector3d> points, const RegionFitOpti
   const Cloud c = make_cloud(points, options);
   const double eps = options.min_thickness;
   const Matrix3d P = principal_axes(c);
-  // Seeds: each principal axis in both senses, apex behind the points at a few distances.
-  // They cost one evaluation each; Rosenbrock runs from the two best.
+  // Seeds: candidate axes in both senses, each with the best of a few half-angles (one
+  // evaluation each); Rosenbrock runs from the two best over (two axis tilts [rad], the axis offset
+  // [units of the points], log tan(half-angle)).
   struct Seed {
     Matrix3d R;
-    Vector3d apex;
+    double log_k;
     double volume;
   };
   std::vector<Seed> seeds;
+  // Axes: the principal axes and the diagonals of their planes, since a frustum's covariance can
+  // be nearly isotropic, and then the principal axes miss its symmetry axis.
+  std::vector<Matrix3d> frames;
   for (int k = 0; k < 3; ++k) {
-    for (const double sense : {1.0, -1.0}) {
-      Matrix3d R0;
-      R0 << sense * P.col((k + 1) % 3), P.col((k + 2) % 3), sense * P.col(k);
-      Vector3d lo, hi;
-      extents(c, R0, lo, hi);
-      const double length = std::max(hi.z() - lo.z(), c.scale * 1e-3);
-      for (const double back : {0.25, 1.0, 4.0}) {
-        const Vector3d apex(0.0, 0.0, lo.z() - back * length);
-        seeds.push_back({R0, apex, cone_volume(c, R0, apex, eps)});
+    const Vector3d a = P.col(k), b = P.col((k + 1) % 3), e = P.col((k + 2) % 3);
+    for (const Vector3d& axis :
+         {a, Vector3d((a + b) / std::sqrt(2.0)), Vector3d((a - b) / std::sqrt(2.0))}) {
+      for (const double sense : {1.0, -1.0}) {
+        Matrix3d R0;
+        R0.col(2) = sense * axis;
+        R0.col(0) = e.cross(R0.col(2)).normalized();
+        R0.col(1) = R0.col(2).cross(R0.col(0));
+        frames.push_back(R0);
       }
+    }
+  }
+  for (const Matrix3d& R0 : frames) {
+    {
+      Seed seed{R0, 0.0, kInf};
+      c.transform(R0);
+      c.v = (c.u.square() + c.v.square()).sqrt();
+      for (const double tan : {0.05, 0.1, 0.2, 0.4, 0.8, 1.6, 3.2}) {
+        const double v = cone_for(c, R0, 0.0, 0.0, tan, eps, true).volume;
+        if (v < seed.volume) seed = {R0, std::log(tan), v};
+      }
+      seeds.push_back(seed);
     }
   }
   std::stable_sort(seeds.begin(), seeds.end(),
                    [](const Seed& a, const Seed& b) { return a.volume < b.volume; });
-  Seed best = seeds.front();
+  Matrix3d best_R = seeds.front().R;
+  Eigen::Vector3d best_x(0.0, 0.0, seeds.front().log_k);
+  double best = seeds.front().volume;
   Eigen::VectorXd step(5);
-  step << 0.1, 0.1, 0.05 * c.scale, 0.05 * c.scale, 0.05 * c.scale;
+  step << 0.1, 0.1, 0.05 * c.scale, 0.05 * c.scale, 0.2;
+  const core::RosenbrockOptions o = rosenbrock_options(options, step);
   for (std::size_t s = 0; s < std::min<std::size_t>(2, seeds.size()); ++s) {
     const Seed seed = seeds[s];
-    // Tilting rotates the apex offset with the axis, about the centroid.
+    // tan(half-angle) in [1e-4, 1e4] keeps the half-angle inside (0, pi/2).
     const auto f = [&](const Eigen::VectorXd& v) {
-      return cone_volume(c, tilt(seed.R, v(0), v(1)), seed.apex + v.tail<3>(), eps);
+      if (!(std::abs(v(4)) <= std::log(1e4))) return kInf;
+      return cone_for(c, tilt(seed.R, v(0), v(1)), v(2), v(3), std::exp(v(4)), eps).volume;
     };
-    const core::RosenbrockResult r =
-        core::minimize_rosenbrock(f, Eigen::VectorXd::Zero(5), rosenbrock_options(options, step));
-    if (r.f < best.volume) best = {tilt(seed.R, r.x(0), r.x(1)), seed.apex + r.x.tail<3>(), r.f};
+    Eigen::VectorXd x0 = Eigen::VectorXd::Zero(5);
+    x0(4) = seed.log_k;
+    const core::RosenbrockResult r = minimize_with_restarts(f, x0, o, 2);
+    if (r.f < best) {
+      best = r.f;
+      best_R = tilt(seed.R, r.x(0), r.x(1));
+      best_x = Eigen::Vector3d(r.x(2), r.x(3), r.x(4));
+    }
   }
-  double tan = 0.0, near = 0.0, far = 0.0;
-  const double volume = cone_volume(c, best.R, best.apex, eps, &tan, &near, &far);
-  DEXPBD_DEMAND(std::isfinite(volume), "fit_cone_cut: no feasible cone from the seeds");
-  const Vector3d apex = c.origin + best.R * best.apex;
-  const Vector3d axis = best.R.col(2);
-  const double angle = std::atan(tan);
+  const ConeFit fit = cone_for(c, best_R, best_x(0), best_x(1), std::exp(best_x(2)), eps);
+  DEXPBD_DEMAND(std::isfinite(fit.volume), "fit_cone_cut: no finite cone from the seeds");
+  const Vector3d apex = c.origin + best_R * fit.apex;
+  const Vector3d axis = best_R.col(2);
+  const double angle = std::atan(fit.tan);
   return inflate_to_contain(
-      points, ConeCutRegion(apex, axis, angle, near, far), c.scale, [&](double d) {
-        return ConeCutRegion(apex, axis, std::min(angle + d / far, 0.5 * kPi - 1e-9),
-                             std::max(0.0, near - d), far + d);
+      points, ConeCutRegion(apex, axis, angle, fit.near, fit.far), c.scale, [&](double d) {
+        return ConeCutRegion(apex, axis, std::min(angle + d / fit.far, 0.5 * kPi - 1e-9),
+                             std::max(0.0, fit.near - d), fit.far + d);
       });
 }
 

@@ -31,8 +31,16 @@ void check_fields(const Json& j, const std::set<std::string>& allowed, const std
   }
 }
 
+double number(const Json& j, const std::string& key, const std::string& where) {
+  const Json& v = j.at(key);
+  if (!v.is_number()) {
+    throw InputError(where + "." + key, std::string("expected a number, got ") + v.type_name());
+  }
+  return v.get<double>();
+}
+
 double positive(const Json& j, const std::string& key, const std::string& where) {
-  const double x = core::require_number(j, key, where);
+  const double x = number(j, key, where);
   if (!std::isfinite(x) || x <= 0.0) {
     throw InputError(where + "." + key, "expected a finite number > 0, got " + j[key].dump());
   }
@@ -40,7 +48,7 @@ double positive(const Json& j, const std::string& key, const std::string& where)
 }
 
 double finite_number(const Json& j, const std::string& key, const std::string& where) {
-  const double x = core::require_number(j, key, where);
+  const double x = number(j, key, where);
   if (!std::isfinite(x)) throw InputError(where + "." + key, "expected a finite number");
   return x;
 }
@@ -74,7 +82,7 @@ Json region_to_json(const Region& region) {
                   {"half_height", r.half_height()}};
     }
     Json operator()(const ConeCutRegion& r) const {
-      return Json{{"type", "cone_cut"},   {"apex", vec3(r.apex())},
+      return Json{{"type", "cone_cut"},     {"apex", vec3(r.apex())},
                   {"axis", vec3(r.axis())}, {"half_angle", r.half_angle()},
                   {"near", r.near()},       {"far", r.far()}};
     }
@@ -84,14 +92,15 @@ Json region_to_json(const Region& region) {
 
 Region region_from_json(const Json& j, const std::string& where) {
   if (!j.is_object()) {
-    throw InputError(where, std::string("expected a region object with a \"type\", got ") +
-                                j.type_name());
+    throw InputError(where,
+                     std::string("expected a region object with a \"type\", got ") + j.type_name());
   }
   const std::string type = core::require_string(j, "type", where);
   if (type == "box") {
     check_fields(j, {"type", "center", "quaternion_wxyz", "half_extents"}, where, type);
     const Vector3d center = core::vector3_from_json(j["center"], where + ".center");
-    const Eigen::VectorXd w = core::vector_from_json(j["quaternion_wxyz"], where + ".quaternion_wxyz");
+    const Eigen::VectorXd w =
+        core::vector_from_json(j["quaternion_wxyz"], where + ".quaternion_wxyz");
     if (w.size() != 4) {
       throw InputError(where + ".quaternion_wxyz", "expected 4 numbers [w, x, y, z]");
     }

@@ -96,6 +96,7 @@ double BoxRegion::signed_distance(const Vector3d& p, Vector3d* gradient) const {
 }
 
 Vector3d BoxRegion::project(const Vector3d& p) const {
+  if (contains(p)) return p;
   const Vector3d q = R_BF_ * (p - center_);
   return center_ + R_FB_ * q.cwiseMax(-half_extents_).cwiseMin(half_extents_);
 }
@@ -155,9 +156,9 @@ CylinderRegion::CylinderRegion(const Vector3d& center, const Vector3d& axis, dou
   DEXPBD_DEMAND(center.allFinite() && axis.allFinite() && finite(radius) && finite(half_height),
                 "CylinderRegion: non-finite parameter");
   DEXPBD_DEMAND(axis.norm() > 0.0, "CylinderRegion: zero axis");
-  DEXPBD_DEMAND(radius > 0.0 && half_height > 0.0,
-                "CylinderRegion: radius and half height must be > 0, got " << radius << ", "
-                                                                           << half_height);
+  DEXPBD_DEMAND(
+      radius > 0.0 && half_height > 0.0,
+      "CylinderRegion: radius and half height must be > 0, got " << radius << ", " << half_height);
   axis_ = axis.normalized();
   perp1_ = perpendicular(axis_);
   perp2_ = axis_.cross(perp1_);
@@ -202,6 +203,7 @@ double CylinderRegion::signed_distance(const Vector3d& p, Vector3d* gradient) co
 }
 
 Vector3d CylinderRegion::project(const Vector3d& p) const {
+  if (contains(p)) return p;
   const Vector3d d = p - center_;
   const double t = d.dot(axis_);
   const Vector3d w = d - t * axis_;
@@ -227,9 +229,9 @@ double CylinderRegion::volume() const {
 ConeCutRegion::ConeCutRegion(const Vector3d& apex, const Vector3d& axis, double half_angle,
                              double near, double far)
     : apex_(apex), half_angle_(half_angle), near_(near), far_(far) {
-  DEXPBD_DEMAND(apex.allFinite() && axis.allFinite() && finite(half_angle) && finite(near) &&
-                    finite(far),
-                "ConeCutRegion: non-finite parameter");
+  DEXPBD_DEMAND(
+      apex.allFinite() && axis.allFinite() && finite(half_angle) && finite(near) && finite(far),
+      "ConeCutRegion: non-finite parameter");
   DEXPBD_DEMAND(axis.norm() > 0.0, "ConeCutRegion: zero axis");
   DEXPBD_DEMAND(half_angle > 0.0 && half_angle < std::numbers::pi / 2,
                 "ConeCutRegion: half angle must lie in (0, pi/2), got " << half_angle);
@@ -317,8 +319,7 @@ Vector3d ConeCutRegion::sample(std::mt19937_64& rng) const {
 }
 
 double ConeCutRegion::volume() const {
-  return std::numbers::pi * tan_ * tan_ *
-         (far_ * far_ * far_ - near_ * near_ * near_) / 3.0;
+  return std::numbers::pi * tan_ * tan_ * (far_ * far_ * far_ - near_ * near_ * near_) / 3.0;
 }
 
 }  // namespace dexpbd::constraints

@@ -93,11 +93,11 @@ RosenbrockResult minimize_rosenbrock(const Objective& f, const Eigen::VectorXd& 
           "every initial step must be a finite number > 0");
   require(std::isfinite(options.expansion) && options.expansion > 1.0, "expansion",
           "must be > 1 (Rosenbrock: 3)");
-  require(std::isfinite(options.contraction) && options.contraction > 0.0 &&
-              options.contraction < 1.0,
-          "contraction", "must lie in (0, 1) (Rosenbrock: 0.5)");
-  require(std::isfinite(options.step_tolerance) && options.step_tolerance > 0.0,
-          "step_tolerance", "must be a finite number > 0");
+  require(
+      std::isfinite(options.contraction) && options.contraction > 0.0 && options.contraction < 1.0,
+      "contraction", "must lie in (0, 1) (Rosenbrock: 0.5)");
+  require(std::isfinite(options.step_tolerance) && options.step_tolerance > 0.0, "step_tolerance",
+          "must be a finite number > 0");
   require(std::isfinite(options.function_tolerance) && options.function_tolerance >= 0.0,
           "function_tolerance", "must be a finite number >= 0");
   require(options.max_evaluations >= 1, "max_evaluations", "must be >= 1");
@@ -109,9 +109,9 @@ RosenbrockResult minimize_rosenbrock(const Objective& f, const Eigen::VectorXd& 
     require(!options.lower.hasNaN() && !options.upper.hasNaN() &&
                 (options.lower.array() <= options.upper.array()).all(),
             "lower/upper", "expected lower <= upper in every coordinate (no NaN)");
-    require((x0.array() >= options.lower.array()).all() &&
-                (x0.array() <= options.upper.array()).all(),
-            "lower/upper", "the start x0 lies outside the bounds");
+    require(
+        (x0.array() >= options.lower.array()).all() && (x0.array() <= options.upper.array()).all(),
+        "lower/upper", "the start x0 lies outside the bounds");
   }
 
   RosenbrockResult result;
@@ -133,9 +133,7 @@ RosenbrockResult minimize_rosenbrock(const Objective& f, const Eigen::VectorXd& 
   std::vector<char> succeeded(static_cast<std::size_t>(n));
   std::vector<char> failed_after_success(static_cast<std::size_t>(n));
 
-  const auto small_steps = [&] {
-    return (step.array().abs() < options.step_tolerance).all();
-  };
+  const auto small_steps = [&] { return (step.array().abs() < options.step_tolerance).all(); };
 
   while (true) {
     lambda.setZero();
@@ -166,11 +164,13 @@ RosenbrockResult minimize_rosenbrock(const Objective& f, const Eigen::VectorXd& 
         }
         const auto k = static_cast<std::size_t>(i);
         if (success) {
+          // An equal value moves without expanding, so a flat objective drifts linearly
+          // instead of overflowing.
+          lambda(i) += step(i);
+          if (f_trial < result.f) step(i) *= options.expansion;
           y = y_trial;
           result.x = x_trial;
           result.f = f_trial;
-          lambda(i) += step(i);
-          step(i) *= options.expansion;
           succeeded[k] = 1;
         } else {
           step(i) *= -options.contraction;
@@ -182,8 +182,7 @@ RosenbrockResult minimize_rosenbrock(const Objective& f, const Eigen::VectorXd& 
       }
     }
     ++result.stages;
-    if (options.function_tolerance > 0.0 &&
-        f_stage_start - result.f < options.function_tolerance) {
+    if (options.function_tolerance > 0.0 && f_stage_start - result.f < options.function_tolerance) {
       result.status = RosenbrockStatus::kConverged;
       return result;
     }

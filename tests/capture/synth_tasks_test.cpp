@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -369,6 +370,60 @@ TEST_P(TaskScripts, MotionIsSmoothAndRestsAtSegmentBoundaries) {
   }
 }
 
+// Per hand, the speeds a segmenter sees, by central differences of the noise-free state: [norm of
+// the 20 joint velocities rad/s, wrist m/s, wrist rad/s, norm of the force rates N/s].
+std::vector<std::array<double, 4>> hand_speeds(const TaskScript& script, double t, double h) {
+  const TrueState a = script.state(t - h), b = script.state(t + h);
+  std::vector<std::array<double, 4>> v(a.q.size());
+  for (std::size_t k = 0; k < a.q.size(); ++k) {
+    v[k][0] = (b.q[k] - a.q[k]).norm() / (2 * h);
+    v[k][1] = (b.X_WWrist[k].translation() - a.X_WWrist[k].translation()).norm() / (2 * h);
+    v[k][2] = rotation_angle(a.X_WWrist[k].linear().transpose() * b.X_WWrist[k].linear()) / (2 * h);
+    v[k][3] = (b.forces[k] - a.forces[k]).norm() / (2 * h);
+  }
+  return v;
+}
+
+// Typical sensor-noise levels of those speeds (a motion slower than this is invisible).
+constexpr std::array<double, 4> kNoiseLevel{0.35, 0.015, 0.06, 1.0};
+
+bool imperceptible(const TaskScript& script, double t) {
+  for (const auto& v : hand_speeds(script, t, 1e-3)) {
+    for (int m = 0; m < 4; ++m) {
+      if (v[m] > kNoiseLevel[m]) return false;
+    }
+  }
+  return true;
+}
+
+// The ground-truth boundaries are recoverable from noisy data: around every boundary the span
+// where all true hand speeds are below the sensors' noise levels (the rest a segmenter can see)
+// is centred on the boundary within one sample at 25 Hz, and extends at most ~0.2 s beyond the
+// scripted dwell on either side (the motions next to a dwell are perceptible right away).
+TEST_P(TaskScripts, PerceptibleRestsAreCentredOnTheBoundaries) {
+  const double step = 0.002;
+  for (int i = 0; i < 6; ++i) {
+    const auto s = make(GetParam(), i);
+    const auto dwell = s->parameters().at("dwell_s").get<std::vector<double>>();
+    for (std::size_t k = 1; k < s->segments().size(); ++k) {
+      const double tb = s->segments()[k].begin_s;
+      ASSERT_TRUE(imperceptible(*s, tb));
+      double lo = tb, hi = tb;
+      while (lo > 0.0 && imperceptible(*s, lo - step)) lo -= step;
+      while (hi < s->duration() && imperceptible(*s, hi + step)) hi += step;
+      const double centre = 0.5 * (lo + hi);
+      const double half_dwell = 0.5 * dwell[k];
+      std::printf("%s demo %d boundary %zu: rest [%+.3f, %+.3f] s around it, dwell +-%.3f, "
+                  "centre %+.3f s\n",
+                  GetParam().c_str(), i, k, lo - tb, hi - tb, half_dwell, centre - tb);
+      EXPECT_LE(std::abs(centre - tb), 0.04)
+          << "demo " << i << " boundary " << k << " (" << s->segments()[k].name << ")";
+      EXPECT_LE(tb - lo - half_dwell, 0.2) << "demo " << i << " boundary " << k;
+      EXPECT_LE(hi - tb - half_dwell, 0.2) << "demo " << i << " boundary " << k;
+    }
+  }
+}
+
 // Every intended contact holds (distance < 5 mm) for most of its segment, no hand link
 // penetrates an object or the table by more than 3 mm, and a tactile channel reports force only
 // when its link touches something.
@@ -572,17 +627,21 @@ TEST(BottleFridge, BottleGoesFromTheTableOntoTheDoorShelfAroundTheLip) {
     EXPECT_GT(end.X_WO[0].linear()(2, 2), std::cos(5.0 * kPi / 180.0));
     EXPECT_GT(world.distance(end, "right.index_distal", "bottle"), 0.02);
     EXPECT_GT(world.distance(end, "right.thumb_distal", "bottle"), 0.02);
-    // Neither the bottle nor any hand link enters the door's boxes by more than 2 mm.
+    // Neither the bottle nor any link of either hand enters the door's boxes by more than 2 mm.
     for (double t = 0.0; t <= s->duration(); t += 0.05) {
       const TrueState st = s->state(t);
-      const auto X_WL = world.links(st, 0);
       for (const auto& name : boxes) {
         EXPECT_GT(world.body_distance(st, "bottle", name), -0.002)
             << "demo " << i << " t = " << t << ": bottle in " << name;
-        for (int l = 0; l < world.hand(0).num_links(); ++l) {
-          EXPECT_GT(world.link_distance(X_WL, 0, l, name, world.body_pose(st, name)), -0.002)
-              << "demo " << i << " t = " << t << ": right." << world.hand(0).links()[l].name
-              << " in " << name;
+      }
+      for (int h = 0; h < world.num_hands(); ++h) {
+        const auto X_WL = world.links(st, h);
+        for (const auto& name : boxes) {
+          for (int l = 0; l < world.hand(h).num_links(); ++l) {
+            EXPECT_GT(world.link_distance(X_WL, h, l, name, world.body_pose(st, name)), -0.002)
+                << "demo " << i << " t = " << t << ": " << world.side(h) << "."
+                << world.hand(h).links()[l].name << " in " << name;
+          }
         }
       }
     }

@@ -118,10 +118,8 @@ TEST(Rosenbrock, HimmelblauReachesOneOfItsMinima) {
   const auto himmelblau = [](const Eigen::VectorXd& x) {
     return std::pow(x(0) * x(0) + x(1) - 11, 2) + std::pow(x(0) + x(1) * x(1) - 7, 2);
   };
-  const Eigen::Vector2d minima[] = {{3.0, 2.0},
-                                    {-2.805118, 3.131312},
-                                    {-3.779310, -3.283186},
-                                    {3.584428, -1.848126}};
+  const Eigen::Vector2d minima[] = {
+      {3.0, 2.0}, {-2.805118, 3.131312}, {-3.779310, -3.283186}, {3.584428, -1.848126}};
   for (const Eigen::Vector2d& start :
        {Eigen::Vector2d(0, 0), Eigen::Vector2d(-4, 4), Eigen::Vector2d(-4, -4),
         Eigen::Vector2d(4, -4), Eigen::Vector2d(1, 1)}) {
@@ -135,9 +133,7 @@ TEST(Rosenbrock, HimmelblauReachesOneOfItsMinima) {
 }
 
 TEST(Rosenbrock, NonSmoothMaxAbs) {
-  const auto max_abs = [](const Eigen::VectorXd& x) {
-    return (x.array() - 0.5).abs().maxCoeff();
-  };
+  const auto max_abs = [](const Eigen::VectorXd& x) { return (x.array() - 0.5).abs().maxCoeff(); };
   // The start ties two coordinates: no single coordinate step lowers the maximum, so only
   // equal-value successes (Rosenbrock's rule) get the search moving.
   Eigen::VectorXd x0(6);
@@ -282,4 +278,16 @@ TEST(Rosenbrock, BadOptionsThrowInputError) {
 
 TEST(RosenbrockDeathTest, EmptyObjectiveIsAProgrammingError) {
   EXPECT_DEATH(minimize_rosenbrock(Objective{}, Eigen::Vector2d(0, 0)), "objective");
+}
+
+TEST(Rosenbrock, FlatObjectiveStaysFinite) {
+  // Every trial ties: equal values are successes but do not expand the step, so the search
+  // drifts linearly and ends on the budget with finite x.
+  const auto flat = [](const Eigen::VectorXd&) { return 1.0; };
+  RosenbrockOptions o;
+  o.max_evaluations = 5000;
+  const RosenbrockResult r = minimize_rosenbrock(flat, Eigen::Vector2d(0, 0), o);
+  EXPECT_EQ(r.status, RosenbrockStatus::kMaxEvaluations);
+  EXPECT_TRUE(r.x.allFinite());
+  EXPECT_LT(r.x.norm(), 1e3);
 }

@@ -544,4 +544,11 @@ TEST(EndToEnd, BottleOpenSegmentCounts) {
   EXPECT_EQ(run.segmentation.consistency.segment_count, 5);
 }
 
+TEST(EndToEnd, BottleFridgeSegmentCounts) {
+  const EndToEndRun run = run_end_to_end("bottle-fridge");
+  for (const BoundaryScore& s : run.scores) EXPECT_EQ(s.found_segments, s.true_segments);
+  EXPECT_TRUE(run.segmentation.consistency.rejected.empty());
+  EXPECT_EQ(run.segmentation.consistency.segment_count, 5);
+}
+
 }  // namespace

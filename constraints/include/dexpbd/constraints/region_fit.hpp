@@ -26,6 +26,9 @@ struct RegionFitOptions {
   int max_evaluations = 400;
   /// Rosenbrock's step tolerance, relative to the initial steps (> 0).
   double step_tolerance = 1e-5;
+  /// fit_sphere also seeds Rosenbrock with Welzl's exact ball (and so returns it). Off, the
+  /// search starts from the bounding-box centre only and ends within ~1% of the optimal radius.
+  bool sphere_welzl_seed = true;
 };
 
 /// The points' axis-aligned bounding box (sizes at least min_thickness).
@@ -42,7 +45,7 @@ SphereRegion minimum_enclosing_ball(std::span<const Eigen::Vector3d> points,
 /// Smallest-volume oriented box containing the points; never larger than the better of the
 /// axis-aligned and PCA bounding boxes.
 BoxRegion fit_box(std::span<const Eigen::Vector3d> points, const RegionFitOptions& options = {});
-/// Smallest ball containing the points (Rosenbrock over the centre).
+/// Smallest ball containing the points (Rosenbrock over the centre; see sphere_welzl_seed).
 SphereRegion fit_sphere(std::span<const Eigen::Vector3d> points,
                         const RegionFitOptions& options = {});
 /// Smallest-volume finite cylinder containing the points.

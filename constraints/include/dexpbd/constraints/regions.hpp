@@ -171,10 +171,10 @@ class Region {
  public:
   using Variant = std::variant<BoxRegion, SphereRegion, CylinderRegion, ConeCutRegion>;
 
-  Region(const BoxRegion& r) : v_(r) {}        // NOLINT(google-explicit-constructor)
-  Region(const SphereRegion& r) : v_(r) {}     // NOLINT(google-explicit-constructor)
-  Region(const CylinderRegion& r) : v_(r) {}   // NOLINT(google-explicit-constructor)
-  Region(const ConeCutRegion& r) : v_(r) {}    // NOLINT(google-explicit-constructor)
+  Region(const BoxRegion& r) : v_(r) {}       // NOLINT(google-explicit-constructor)
+  Region(const SphereRegion& r) : v_(r) {}    // NOLINT(google-explicit-constructor)
+  Region(const CylinderRegion& r) : v_(r) {}  // NOLINT(google-explicit-constructor)
+  Region(const ConeCutRegion& r) : v_(r) {}   // NOLINT(google-explicit-constructor)
 
   RegionType type() const { return static_cast<RegionType>(v_.index()); }
   const Variant& variant() const { return v_; }

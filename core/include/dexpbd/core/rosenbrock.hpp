@@ -6,11 +6,11 @@
 //
 // Each stage tries a step s_i along every search direction d_i in turn: a success (a value not
 // above the current one, as in the paper; equal values let the search cross plateaus and
-// ties of non-smooth functions such as max_i |x_i|) keeps the trial point and multiplies the step by the expansion alpha, a failure
-// multiplies it by -beta (contraction and reversal). A stage ends when every direction has seen
-// a success followed by a failure; the directions are then rotated towards the total progress
-// of the stage, A_i = sum_{j >= i} lambda_j d_j (lambda_j the summed successful steps along
-// d_j), and re-orthonormalised by Gram-Schmidt.
+// ties of non-smooth functions such as max_i |x_i|) keeps the trial point and multiplies the step
+// by the expansion alpha, a failure multiplies it by -beta (contraction and reversal). A stage ends
+// when every direction has seen a success followed by a failure; the directions are then rotated
+// towards the total progress of the stage, A_i = sum_{j >= i} lambda_j d_j (lambda_j the summed
+// successful steps along d_j), and re-orthonormalised by Gram-Schmidt.
 //
 // The search runs in coordinates scaled by the initial steps (x = x0 + diag(initial_step) y),
 // so the rotation and the step tolerance are free of the coordinates' units. Non-finite values
@@ -49,10 +49,10 @@ struct RosenbrockOptions {
 };
 
 enum class RosenbrockStatus {
-  kConverged,           ///< step_tolerance or function_tolerance met
-  kMaxEvaluations,      ///< evaluation budget used up
-  kMaxStages,           ///< stage budget used up
-  kNonFiniteStart,      ///< f(x0) is not finite; x = x0 is returned
+  kConverged,       ///< step_tolerance or function_tolerance met
+  kMaxEvaluations,  ///< evaluation budget used up
+  kMaxStages,       ///< stage budget used up
+  kNonFiniteStart,  ///< f(x0) is not finite; x = x0 is returned
 };
 
 std::string_view to_string(RosenbrockStatus status);
