@@ -149,8 +149,8 @@ std::unique_ptr<TaskScript> make_bottle_fridge(int index, std::mt19937_64& rng,
     return HandKey{X_WO * X_OWrist, q};
   };
   HandPath carry_path(wrist_of(X_WO0));
-  carry_path.to(wrist_of(X_WO_up), 0.0, 0.32)
-      .to(wrist_of(X_WO_front), 0.26, 0.67)
+  carry_path.to(wrist_of(X_WO_up), 0.0, 0.24)
+      .to(wrist_of(X_WO_front), 0.2, 0.67)
       .to(wrist_of(X_WO_over), 0.6, 1.0);
   // Lowered onto the shelf floor over the first 70 % of the place; meanwhile the grip eases to
   // 60 % as the shelf takes the bottle's weight (until the end of the place).
@@ -164,9 +164,9 @@ std::unique_ptr<TaskScript> make_bottle_fridge(int index, std::mt19937_64& rng,
                              q_ajar};
   const HandKey right_out{shifted(right_lifted.X_WWrist, 0.15 * n_W), q_ajar};
   HandPath right_leave(right_placed);
-  right_leave.to(right_released, 0.17, 0.4)
-      .to(right_lifted, 0.33, 0.55)
-      .to(right_out, 0.5, 0.72)
+  right_leave.to(right_released, 0.26, 0.45)
+      .to(right_lifted, 0.4, 0.6)
+      .to(right_out, 0.55, 0.75)
       .to(right_rest, 0.6, 1.0);
 
   const HandKey left_rest{
@@ -208,26 +208,26 @@ std::unique_ptr<TaskScript> make_bottle_fridge(int index, std::mt19937_64& rng,
   };
   add(
       "reach", {{"bottle", "table"}},
-      [=](double s, TrueState& st) {
-        put(st, 0, right_reach.at(s));
+      [=](double u, TrueState& st) {
+        put(st, 0, right_reach.at(u));
         put(st, 1, left_rest);
         st.X_WO = {X_WO0};
       },
       f0, f0, {{0.0, 1.0}}, dwell[0], motion[0]);
   add(
       "grasp", grasping,
-      [=](double s, TrueState& st) {
+      [=](double u, TrueState& st) {
         put(st, 0,
             HandKey{right_pinch.X_WWrist,
-                    right_near.q + window(s, 0.0, 0.45) * (right_pinch.q - right_near.q)});
+                    right_near.q + window(u, 0.0, 0.2) * (right_pinch.q - right_near.q)});
         put(st, 1, left_rest);
         st.X_WO = {X_WO0};
       },
-      f0, f_pinch, {{0.35, 1.0}}, dwell[1], motion[1]);
+      f0, f_pinch, {{0.1, 1.0}}, dwell[1], motion[1]);
   add(
       "carry", tips,
-      [=](double s, TrueState& st) {
-        const HandKey k = carry_path.at(s);
+      [=](double u, TrueState& st) {
+        const HandKey k = carry_path.at(u);
         put(st, 0, k);
         put(st, 1, left_rest);
         st.X_WO = {k.X_WWrist * X_OWrist.inverse()};
@@ -235,8 +235,8 @@ std::unique_ptr<TaskScript> make_bottle_fridge(int index, std::mt19937_64& rng,
       f_pinch, f_pinch, {{0.0, 1.0}}, dwell[2], motion[2]);
   add(
       "place", tips,
-      [=](double s, TrueState& st) {
-        const HandKey k = place_path.at(s);
+      [=](double u, TrueState& st) {
+        const HandKey k = place_path.at(u);
         put(st, 0, k);
         put(st, 1, left_rest);
         st.X_WO = {k.X_WWrist * X_OWrist.inverse()};
@@ -244,12 +244,12 @@ std::unique_ptr<TaskScript> make_bottle_fridge(int index, std::mt19937_64& rng,
       f_pinch, f_set, {{0.55, 1.0}}, dwell[3], motion[3]);
   add(
       "release", {{"bottle", "shelf_floor"}},
-      [=](double s, TrueState& st) {
-        put(st, 0, right_leave.at(s));
+      [=](double u, TrueState& st) {
+        put(st, 0, right_leave.at(u));
         put(st, 1, left_rest);
         st.X_WO = {X_WO_shelf};
       },
-      f_set, f0, {{0.0, 0.2}}, dwell[4], motion[4]);
+      f_set, f0, {{0.0, 0.3}}, dwell[4], motion[4]);
 
   core::Json params;
   params["index"] = index;

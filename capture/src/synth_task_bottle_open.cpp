@@ -76,9 +76,9 @@ std::unique_ptr<TaskScript> make_bottle_open(int index, std::mt19937_64& rng,
   const HandKey left_pre{shifted(left_hold.X_WWrist, Eigen::Vector3d(-0.02, 0.05, 0.0)), q_open_l};
   const HandKey left_flat{left_hold.X_WWrist, q_open_l};
   HandPath left_reach(left_rest);
-  left_reach.to(left_pre, 0.0, 0.56).to(left_flat, 0.47, 0.8).to(left_hold, 0.72, 1.0);
+  left_reach.to(left_pre, 0.0, 0.48).to(left_flat, 0.4, 0.66).to(left_hold, 0.58, 0.82);
   HandPath left_leave(left_hold);
-  left_leave.to(left_pre, 0.15, 0.5).to(left_rest, 0.4, 1.0);
+  left_leave.to(left_pre, 0.26, 0.55).to(left_rest, 0.45, 1.0);
 
   // ---- right hand: thumb-index pinch of the cap from above, hand pronated (palm down), index
   // on the far side, thumb opposed on the near side, middle/ring/little curled out of the way.
@@ -161,10 +161,10 @@ std::unique_ptr<TaskScript> make_bottle_open(int index, std::mt19937_64& rng,
   const HandKey right_pre{shifted(right_pinch.X_WWrist, Eigen::Vector3d(0.0, 0.0, 0.05)), q_ajar};
   const HandKey right_via{shifted(right_pre.X_WWrist, Eigen::Vector3d(-0.06, -0.08, 0.04)), q_ajar};
   HandPath right_reach(right_rest);
-  right_reach.to(right_via, 0.0, 0.46)
-      .to(right_pre, 0.41, 0.64)
-      .to(right_open_at_cap, 0.57, 0.8)
-      .to(right_pinch, 0.74, 1.0);
+  right_reach.to(right_via, 0.0, 0.38)
+      .to(right_pre, 0.33, 0.55)
+      .to(right_open_at_cap, 0.5, 0.7)
+      .to(right_pinch, 0.6, 0.84);
   const Eigen::Isometry3d X_turn = rotation_about(p_WAxis, z_W, twist);
   const HandKey right_turned{X_turn * right_pinch.X_WWrist, right_pinch.q};
   const HandKey right_opened{right_turned.X_WWrist, q_ajar};
@@ -172,10 +172,10 @@ std::unique_ptr<TaskScript> make_bottle_open(int index, std::mt19937_64& rng,
   const HandKey right_up{shifted(right_turned.X_WWrist, Eigen::Vector3d(0.0, 0.0, 0.06)), q_ajar};
   const HandKey right_away{shifted(right_up.X_WWrist, Eigen::Vector3d(-0.05, -0.08, 0.03)), q_ajar};
   HandPath right_leave(right_turned);
-  right_leave.to(right_opened, 0.15, 0.4)
-      .to(right_up, 0.35, 0.6)
-      .to(right_away, 0.5, 0.78)
-      .to(right_rest, 0.6, 1.0);
+  right_leave.to(right_opened, 0.3, 0.48)
+      .to(right_up, 0.42, 0.62)
+      .to(right_away, 0.55, 0.8)
+      .to(right_rest, 0.62, 1.0);
 
   // ---- script
   std::vector<TrueHandInfo> hands = {hand_info(core::HandSide::kRight),
@@ -226,46 +226,46 @@ std::unique_ptr<TaskScript> make_bottle_open(int index, std::mt19937_64& rng,
   };
   add(
       "hold_bottle", resting,
-      [=](double s, TrueState& st) {
+      [=](double u, TrueState& st) {
         put(st, 0, right_rest);
-        put(st, 1, left_reach.at(s));
+        put(st, 1, left_reach.at(u));
         st.X_WO = {X_WBottle, X_WCap0};
       },
-      {f0, f0}, {f0, f_wrap}, {{{0.0, 1.0}}, {{0.93, 1.0}}}, dwell[0], motion[0]);
+      {f0, f0}, {f0, f_wrap}, {{{0.0, 1.0}}, {{0.74, 1.0}}}, dwell[0], motion[0]);
   add(
       "grasp_cap", holding,
-      [=](double s, TrueState& st) {
-        put(st, 0, right_reach.at(s));
+      [=](double u, TrueState& st) {
+        put(st, 0, right_reach.at(u));
         put(st, 1, left_hold);
         st.X_WO = {X_WBottle, X_WCap0};
       },
-      {f0, f_wrap}, {f_pinch, f_wrap}, {{{0.92, 1.0}}, {{0.0, 1.0}}}, dwell[1], motion[1]);
+      {f0, f_wrap}, {f_pinch, f_wrap}, {{{0.79, 1.0}}, {{0.0, 1.0}}}, dwell[1], motion[1]);
   add(
       "twist_cap", twisting,
-      [=](double s, TrueState& st) {
-        const Eigen::Isometry3d X = rotation_about(p_WAxis, z_W, twist * window(s, 0.3, 1.0));
+      [=](double u, TrueState& st) {
+        const Eigen::Isometry3d X = rotation_about(p_WAxis, z_W, twist * window(u, 0.3, 1.0));
         put(st, 0, HandKey{X * right_pinch.X_WWrist, right_pinch.q});
         put(st, 1, left_hold);
         st.X_WO = {X_WBottle, X * X_WCap0};
       },
-      {f_pinch, f_wrap}, {f_twist, f_wrap}, {{{0.0, 0.35}}, {{0.0, 1.0}}}, dwell[2], motion[2]);
+      {f_pinch, f_wrap}, {f_twist, f_wrap}, {{{0.0, 0.2}}, {{0.0, 1.0}}}, dwell[2], motion[2]);
   const Eigen::Isometry3d X_WCap1 = X_turn * X_WCap0;
   add(
       "release_cap", holding,
-      [=](double s, TrueState& st) {
-        put(st, 0, right_leave.at(s));
+      [=](double u, TrueState& st) {
+        put(st, 0, right_leave.at(u));
         put(st, 1, left_hold);
         st.X_WO = {X_WBottle, X_WCap1};
       },
-      {f_twist, f_wrap}, {f0, f_wrap}, {{{0.0, 0.2}}, {{0.0, 1.0}}}, dwell[3], motion[3]);
+      {f_twist, f_wrap}, {f0, f_wrap}, {{{0.0, 0.35}}, {{0.0, 1.0}}}, dwell[3], motion[3]);
   add(
       "retreat", resting,
-      [=](double s, TrueState& st) {
+      [=](double u, TrueState& st) {
         put(st, 0, right_rest);
-        put(st, 1, left_leave.at(s));
+        put(st, 1, left_leave.at(u));
         st.X_WO = {X_WBottle, X_WCap1};
       },
-      {f0, f_wrap}, {f0, f0}, {{{0.0, 1.0}}, {{0.0, 0.2}}}, dwell[4], motion[4]);
+      {f0, f_wrap}, {f0, f0}, {{{0.0, 1.0}}, {{0.0, 0.3}}}, dwell[4], motion[4]);
 
   core::Json params;
   params["index"] = index;

@@ -164,7 +164,7 @@ std::unique_ptr<TaskScript> make_spoon_lift(int index, std::mt19937_64& rng,
                       0.5 * (q_relaxed_l + q_pinch_open)};
   left_via_up.X_WWrist.translation().z() += 0.03;
   HandPath left_reach(left_rest);
-  left_reach.to(left_via_up, 0.0, 0.5).to(left_pre, 0.4, 0.75).to(left_grasp, 0.65, 1.0);
+  left_reach.to(left_via_up, 0.0, 0.55).to(left_pre, 0.42, 0.72).to(left_grasp, 0.6, 0.85);
 
   // ---- lift: left raises the spoon, right releases and returns
   const Eigen::Isometry3d X_WristO_left = left_grasp.X_WWrist.inverse() * X_WO_tilted;
@@ -176,7 +176,7 @@ std::unique_ptr<TaskScript> make_spoon_lift(int index, std::mt19937_64& rng,
   const HandKey right_up{shifted(right_pressing.X_WWrist, Eigen::Vector3d(-0.02, 0.0, 0.06)),
                          q_press};
   HandPath right_release(right_pressing);
-  right_release.to(right_up, 0.16, 0.42).to(right_rest, 0.36, 1.0);
+  right_release.to(right_up, 0.26, 0.5).to(right_rest, 0.44, 1.0);
 
   // ---- script
   std::vector<TrueHandInfo> hands = {hand_info(core::HandSide::kRight),
@@ -195,8 +195,8 @@ std::unique_ptr<TaskScript> make_spoon_lift(int index, std::mt19937_64& rng,
   Phase reach;
   reach.segment.name = "reach";
   reach.segment.intended_contacts = {{"spoon", "table"}};
-  reach.motion = [=](double s, TrueState& st) {
-    const HandKey r = right_reach.at(s);
+  reach.motion = [=](double u, TrueState& st) {
+    const HandKey r = right_reach.at(u);
     st.q[0] = r.q;
     st.X_WWrist[0] = r.X_WWrist;
     st.q[1] = left_rest.q;
@@ -211,8 +211,8 @@ std::unique_ptr<TaskScript> make_spoon_lift(int index, std::mt19937_64& rng,
   Phase press;
   press.segment.name = "press_bowl";
   press.segment.intended_contacts = {{rs + "index_distal", "spoon"}, {"spoon", "table"}};
-  press.motion = [=](double s, TrueState& st) {
-    const Eigen::Isometry3d X_WO = pivot.at(tilt * window(s, 0.3, 1.0));
+  press.motion = [=](double u, TrueState& st) {
+    const Eigen::Isometry3d X_WO = pivot.at(tilt * window(u, 0.4, 1.0));
     st.X_WO[0] = X_WO;
     st.q[0] = q_press;
     st.X_WWrist[0] = X_WO * X_OWrist_right;
@@ -221,31 +221,31 @@ std::unique_ptr<TaskScript> make_spoon_lift(int index, std::mt19937_64& rng,
   };
   press.force_begin = {f0, f0};
   press.force_end = {f_press, f0};
-  press.force_window = {{{0.0, 0.35}}, {{0.0, 1.0}}};
+  press.force_window = {{{0.0, 0.65}}, {{0.0, 1.0}}};
   script->add_phase(std::move(press), dwell[1], motion[1]);
 
   Phase grasp;
   grasp.segment.name = "grasp_handle";
   grasp.segment.intended_contacts = {{rs + "index_distal", "spoon"}, {"spoon", "table"}};
-  grasp.motion = [=](double s, TrueState& st) {
+  grasp.motion = [=](double u, TrueState& st) {
     st.X_WO[0] = X_WO_tilted;
     st.q[0] = right_pressing.q;
     st.X_WWrist[0] = right_pressing.X_WWrist;
-    const HandKey l = left_reach.at(s);
+    const HandKey l = left_reach.at(u);
     st.q[1] = l.q;
     st.X_WWrist[1] = l.X_WWrist;
   };
   grasp.force_begin = {f_press, f0};
   grasp.force_end = {f_press, f_pinch};
-  grasp.force_window = {{{0.0, 1.0}}, {{0.94, 1.0}}};
+  grasp.force_window = {{{0.0, 1.0}}, {{0.8, 1.0}}};
   script->add_phase(std::move(grasp), dwell[2], motion[2]);
 
   Phase lift;
   lift.segment.name = "lift";
   lift.segment.intended_contacts = {{ls + "thumb_distal", "spoon"}, {ls + "index_distal", "spoon"}};
-  lift.motion = [=](double s, TrueState& st) {
-    const HandKey l = left_lift.at(s);
-    const HandKey r = right_release.at(s);
+  lift.motion = [=](double u, TrueState& st) {
+    const HandKey l = left_lift.at(u);
+    const HandKey r = right_release.at(u);
     st.q[0] = r.q;
     st.X_WWrist[0] = r.X_WWrist;
     st.q[1] = l.q;
@@ -254,7 +254,7 @@ std::unique_ptr<TaskScript> make_spoon_lift(int index, std::mt19937_64& rng,
   };
   lift.force_begin = {f_press, f_pinch};
   lift.force_end = {f0, f_hold};
-  lift.force_window = {{{0.0, 0.2}}, {{0.0, 0.38}}};
+  lift.force_window = {{{0.0, 0.3}}, {{0.0, 0.38}}};
   script->add_phase(std::move(lift), dwell[3], motion[3]);
 
   core::Json params;

@@ -39,7 +39,7 @@ double min_jerk(double x) {
   return x * x * x * (10.0 + x * (-15.0 + 6.0 * x));
 }
 
-double window(double s, double a, double b) { return min_jerk((s - a) / (b - a)); }
+double window(double u, double a, double b) { return min_jerk((u - a) / (b - a)); }
 
 double uniform(std::mt19937_64& rng, double lo, double hi) {
   return std::uniform_real_distribution<double>(lo, hi)(rng);
@@ -80,11 +80,11 @@ HandPath& HandPath::to(HandKey key, double begin, double end) {
   return *this;
 }
 
-HandKey HandPath::at(double s) const {
+HandKey HandPath::at(double u) const {
   HandKey out = keys_.front();
   Eigen::Quaterniond R(out.X_WWrist.linear());
   for (std::size_t i = 0; i < windows_.size(); ++i) {
-    const double w = window(s, windows_[i][0], windows_[i][1]);
+    const double w = window(u, windows_[i][0], windows_[i][1]);
     if (w <= 0.0) continue;
     const HandKey& a = keys_[i];
     const HandKey& b = keys_[i + 1];

@@ -28,7 +28,7 @@ inline double deg(double degrees) { return degrees * kPi / 180.0; }
 /// acceleration at both ends).
 double min_jerk(double x);
 /// min_jerk of u mapped from [a, b] to [0, 1]: a sub-motion inside a segment's phase time u.
-double window(double s, double a, double b);
+double window(double u, double a, double b);
 
 double uniform(std::mt19937_64& rng, double lo, double hi);
 
@@ -73,12 +73,13 @@ struct HandKey {
 };
 
 /// A path through waypoints; leg i (from waypoint i to i + 1) progresses by
-/// window(u, begin_i, end_i) of the phase time u. Overlapping windows blend legs without stopping at via-points.
+/// window(u, begin_i, end_i) of the phase time u. Overlapping windows blend legs without stopping
+/// at via-points.
 class HandPath {
  public:
   explicit HandPath(HandKey start);
   HandPath& to(HandKey key, double begin, double end);
-  HandKey at(double s) const;
+  HandKey at(double u) const;
   const HandKey& start() const { return keys_.front(); }
   const HandKey& end() const { return keys_.back(); }
 

@@ -79,8 +79,9 @@ FrameRef frame_from_json(const core::Json& j, const std::string& where) {
   } else if (kind == "contact") {
     f.kind = FrameRef::Kind::kContact;
   } else {
-    throw InputError(where + ".kind", "expected \"world\", \"hand\", \"object\" or \"contact\", got \"" +
-                                          kind + "\"");
+    throw InputError(
+        where + ".kind",
+        "expected \"world\", \"hand\", \"object\" or \"contact\", got \"" + kind + "\"");
   }
   if (f.kind != FrameRef::Kind::kWorld) {
     f.model = core::require_string(j, "model", where);
@@ -147,7 +148,8 @@ capture::FrameTrack FrameEvaluator::track(const FrameRef& f) const {
       out.valid.assign(n, 1);
       break;
     case FrameRef::Kind::kHand: {
-      if (hands_.find(f.model) == hands_.end()) throw InputError(where, "no hand '" + f.model + "'");
+      if (hands_.find(f.model) == hands_.end())
+        throw InputError(where, "no hand '" + f.model + "'");
       out = model_track(f.model, f.frame);
       break;
     }
@@ -210,9 +212,9 @@ std::vector<SegmentContact> segment_contacts(const std::vector<FrameEvaluator>& 
     const int begin = segment.begin[d], end = segment.end[d];
     total += end - begin;
     // Contacts are sorted by sample: find the range of the segment.
-    const auto lo = std::lower_bound(
-        demo.contacts.begin(), demo.contacts.end(), begin,
-        [](const capture::ContactSample& c, int s) { return c.sample < s; });
+    const auto lo =
+        std::lower_bound(demo.contacts.begin(), demo.contacts.end(), begin,
+                         [](const capture::ContactSample& c, int s) { return c.sample < s; });
     for (auto it = lo; it != demo.contacts.end() && it->sample < end; ++it) {
       FrameRef a{FrameRef::Kind::kContact, it->a, it->b, Eigen::Isometry3d::Identity(), false};
       FrameRef b{FrameRef::Kind::kContact, it->b, it->a, Eigen::Isometry3d::Identity(), false};

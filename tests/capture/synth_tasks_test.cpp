@@ -413,9 +413,10 @@ TEST_P(TaskScripts, PerceptibleRestsAreCentredOnTheBoundaries) {
       while (hi < s->duration() && imperceptible(*s, hi + step)) hi += step;
       const double centre = 0.5 * (lo + hi);
       const double half_dwell = 0.5 * dwell[k];
-      std::printf("%s demo %d boundary %zu: rest [%+.3f, %+.3f] s around it, dwell +-%.3f, "
-                  "centre %+.3f s\n",
-                  GetParam().c_str(), i, k, lo - tb, hi - tb, half_dwell, centre - tb);
+      std::printf(
+          "%s demo %d boundary %zu: rest [%+.3f, %+.3f] s around it, dwell +-%.3f, "
+          "centre %+.3f s\n",
+          GetParam().c_str(), i, k, lo - tb, hi - tb, half_dwell, centre - tb);
       EXPECT_LE(std::abs(centre - tb), 0.04)
           << "demo " << i << " boundary " << k << " (" << s->segments()[k].name << ")";
       EXPECT_LE(tb - lo - half_dwell, 0.2) << "demo " << i << " boundary " << k;

@@ -1,0 +1,117 @@
+// Frames of the learning problem: object and contact frames, start frames, segment contacts.
+#include "dexpbd/constraints/frames.hpp"
+
+#include <gtest/gtest.h>
+
+#include "../test_util.hpp"
+#include "dexpbd/core/se3.hpp"
+
+namespace dexpbd::constraints {
+namespace {
+
+const std::filesystem::path kObjects = std::filesystem::path(DEXPBD_DATASETS_DIR) / "objects";
+
+// 10 samples; a soup can sliding along x on the table; contacts can-table at `contact_samples`.
+capture::Demonstration sliding_can(int contact_samples) {
+  capture::Demonstration d;
+  d.name = "slide";
+  d.task = "test";
+  d.rate_hz = 25.0;
+  core::SceneTable table;
+  d.table = table;
+  capture::ObjectTrack can;
+  can.name = "can";
+  can.object_id = "005_tomato_soup_can";
+  for (int k = 0; k < 10; ++k) {
+    d.t.push_back(k / 25.0);
+    can.X_WO.push_back(
+        core::make_pose(Eigen::Vector3d(0.01 * k, 0.0, 0.05),
+                        Eigen::Quaterniond(Eigen::AngleAxisd(0.1 * k, Eigen::Vector3d::UnitZ()))));
+    can.valid.push_back(1);
+    can.confidence.push_back(1.0);
+  }
+  d.objects.push_back(can);
+  for (int k = 0; k < contact_samples; ++k) {
+    capture::ContactSample c;
+    c.sample = k;
+    c.a = "can";
+    c.b = "table";
+    // The same point of the can's bottom rim every sample: (0.03, 0, -0.05) in O.
+    c.p_WA = can.X_WO[static_cast<std::size_t>(k)] * Eigen::Vector3d(0.03, 0.0, -0.05);
+    c.p_WB = c.p_WA;
+    c.distance = 0.0;
+    d.contacts.push_back(c);
+  }
+  return d;
+}
+
+TEST(Frames, ObjectLabelledFramesAndStartFrames) {
+  core::ObjectLibrary library(kObjects);
+  const capture::Demonstration demo = sliding_can(10);
+  const FrameEvaluator e(demo, library);
+  const FrameRef com{FrameRef::Kind::kObject, "can", "com", Eigen::Isometry3d::Identity(), false};
+  const capture::FrameTrack t = e.track(com);
+  const Eigen::Isometry3d X_OF = library.get("005_tomato_soup_can")->frame("com").X_OF;
+  EXPECT_TRUE(t.X_WF[7].isApprox(demo.objects[0].X_WO[7] * X_OF, 1e-12));
+  FrameRef start = com;
+  start.start = true;
+  EXPECT_EQ(start.id(), "start:can/com");
+  Eigen::Isometry3d X;
+  ASSERT_TRUE(e.pose_in_segment(start, 3, 8, X));
+  EXPECT_TRUE(X.isApprox(t.X_WF[3], 1e-12));  // held at the segment's first sample
+  ASSERT_TRUE(e.pose_in_segment(com, 3, 8, X));
+  EXPECT_TRUE(X.isApprox(t.X_WF[8], 1e-12));
+  const FrameRef bad{FrameRef::Kind::kObject, "can", "handle", Eigen::Isometry3d::Identity(),
+                     false};
+  EXPECT_NE(test::error_of([&] { (void)e.track(bad); }).find("handle"), std::string::npos);
+  const FrameRef nobody{FrameRef::Kind::kHand, "left", "index_tip", Eigen::Isometry3d::Identity(),
+                        false};
+  EXPECT_NE(test::error_of([&] { (void)e.track(nobody); }).find("no hand 'left'"),
+            std::string::npos);
+}
+
+TEST(Frames, ContactFramesOfAContactHeldThroughTheSegment) {
+  core::ObjectLibrary library(kObjects);
+  const capture::Demonstration demo = sliding_can(10);
+  std::vector<FrameEvaluator> demos;
+  demos.emplace_back(demo, library);
+  const std::vector<SegmentContact> contacts = segment_contacts(demos, {{0}, {10}});
+  ASSERT_EQ(contacts.size(), 1u);
+  EXPECT_EQ(contacts[0].a, "can");
+  EXPECT_EQ(contacts[0].b, "table");
+  EXPECT_DOUBLE_EQ(contacts[0].fraction, 1.0);
+  // can<>table sits at the rim point in the can's frame; table<>can in the table's top frame.
+  EXPECT_LT((contacts[0].a_b.X_MF.translation() - Eigen::Vector3d(0.03, 0.0, -0.05)).norm(), 1e-12);
+  EXPECT_EQ(contacts[0].a_b.id(), "can<>table");
+  EXPECT_EQ(contacts[0].b_a.id(), "table<>can");
+  // The contact frame moves with the can.
+  const capture::FrameTrack t = demos[0].track(contacts[0].a_b);
+  EXPECT_LT((t.X_WF[6].translation() - demo.contacts[6].p_WA).norm(), 1e-12);
+  // Held in 9 of 10 samples: below the 95 % rule.
+  std::vector<FrameEvaluator> fewer;
+  const capture::Demonstration nine = sliding_can(9);
+  fewer.emplace_back(nine, library);
+  EXPECT_TRUE(segment_contacts(fewer, {{0}, {10}}).empty());
+  ContactFrameOptions loose;
+  loose.min_fraction = 0.9;
+  EXPECT_EQ(segment_contacts(fewer, {{0}, {10}}, loose).size(), 1u);
+}
+
+TEST(Frames, JsonRoundTripAndErrors) {
+  FrameRef f{FrameRef::Kind::kContact, "right.index_distal", "spoon",
+             core::make_pose(Eigen::Vector3d(0.001, 0.002, 0.003), Eigen::Quaterniond::Identity()),
+             true};
+  const FrameRef r = frame_from_json(to_json(f), "graph.json: frames[0]");
+  EXPECT_EQ(r.id(), f.id());
+  EXPECT_TRUE(r.X_MF.isApprox(f.X_MF, 1e-15));
+  EXPECT_TRUE(r.start);
+  core::Json j = to_json(f);
+  j["kind"] = "joint";
+  EXPECT_NE(test::error_of([&] {
+              (void)frame_from_json(j, "g.json: frames[2]");
+            }).find("g.json: frames[2].kind"),
+            std::string::npos);
+}
+
+}  // namespace
+}  // namespace dexpbd::constraints
