@@ -137,7 +137,7 @@ std::unique_ptr<TaskScript> make_bottle_fridge(int index, std::mt19937_64& rng,
   const HandKey right_above{shifted(right_pinch.X_WWrist, Eigen::Vector3d(0.0, 0.0, 0.06)), q_ajar};
   const HandKey right_open_at{right_pinch.X_WWrist, q_ajar};
   HandPath right_reach(right_rest);
-  right_reach.to(right_above, 0.0, 0.56).to(right_open_at, 0.47, 0.8).to(right_near, 0.72, 1.0);
+  right_reach.to(right_above, 0.0, 0.56).to(right_open_at, 0.47, 0.82).to(right_near, 0.76, 1.0);
 
   // ---- carry: the bottle (with the hand rigidly) rises, moves in front of the shelf above the
   // lip, enters the shelf over the lip and (place) is lowered onto the shelf floor.
@@ -219,7 +219,7 @@ std::unique_ptr<TaskScript> make_bottle_fridge(int index, std::mt19937_64& rng,
       [=](double u, TrueState& st) {
         put(st, 0,
             HandKey{right_pinch.X_WWrist,
-                    right_near.q + window(u, 0.0, 0.2) * (right_pinch.q - right_near.q)});
+                    right_near.q + window(u, 0.0, 0.26) * (right_pinch.q - right_near.q)});
         put(st, 1, left_rest);
         st.X_WO = {X_WO0};
       },

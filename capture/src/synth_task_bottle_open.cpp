@@ -78,7 +78,7 @@ std::unique_ptr<TaskScript> make_bottle_open(int index, std::mt19937_64& rng,
   HandPath left_reach(left_rest);
   left_reach.to(left_pre, 0.0, 0.48).to(left_flat, 0.4, 0.66).to(left_hold, 0.58, 0.82);
   HandPath left_leave(left_hold);
-  left_leave.to(left_pre, 0.26, 0.55).to(left_rest, 0.45, 1.0);
+  left_leave.to(left_pre, 0.43, 0.7).to(left_rest, 0.6, 1.0);
 
   // ---- right hand: thumb-index pinch of the cap from above, hand pronated (palm down), index
   // on the far side, thumb opposed on the near side, middle/ring/little curled out of the way.
@@ -172,10 +172,10 @@ std::unique_ptr<TaskScript> make_bottle_open(int index, std::mt19937_64& rng,
   const HandKey right_up{shifted(right_turned.X_WWrist, Eigen::Vector3d(0.0, 0.0, 0.06)), q_ajar};
   const HandKey right_away{shifted(right_up.X_WWrist, Eigen::Vector3d(-0.05, -0.08, 0.03)), q_ajar};
   HandPath right_leave(right_turned);
-  right_leave.to(right_opened, 0.3, 0.48)
-      .to(right_up, 0.42, 0.62)
+  right_leave.to(right_opened, 0.36, 0.52)
+      .to(right_up, 0.47, 0.66)
       .to(right_away, 0.55, 0.8)
-      .to(right_rest, 0.62, 1.0);
+      .to(right_rest, 0.58, 1.0);
 
   // ---- script
   std::vector<TrueHandInfo> hands = {hand_info(core::HandSide::kRight),
@@ -243,12 +243,12 @@ std::unique_ptr<TaskScript> make_bottle_open(int index, std::mt19937_64& rng,
   add(
       "twist_cap", twisting,
       [=](double u, TrueState& st) {
-        const Eigen::Isometry3d X = rotation_about(p_WAxis, z_W, twist * window(u, 0.3, 1.0));
+        const Eigen::Isometry3d X = rotation_about(p_WAxis, z_W, twist * window(u, 0.15, 1.0));
         put(st, 0, HandKey{X * right_pinch.X_WWrist, right_pinch.q});
         put(st, 1, left_hold);
         st.X_WO = {X_WBottle, X * X_WCap0};
       },
-      {f_pinch, f_wrap}, {f_twist, f_wrap}, {{{0.0, 0.2}}, {{0.0, 1.0}}}, dwell[2], motion[2]);
+      {f_pinch, f_wrap}, {f_twist, f_wrap}, {{{0.0, 0.28}}, {{0.0, 1.0}}}, dwell[2], motion[2]);
   const Eigen::Isometry3d X_WCap1 = X_turn * X_WCap0;
   add(
       "release_cap", holding,
@@ -257,7 +257,7 @@ std::unique_ptr<TaskScript> make_bottle_open(int index, std::mt19937_64& rng,
         put(st, 1, left_hold);
         st.X_WO = {X_WBottle, X_WCap1};
       },
-      {f_twist, f_wrap}, {f0, f_wrap}, {{{0.0, 0.35}}, {{0.0, 1.0}}}, dwell[3], motion[3]);
+      {f_twist, f_wrap}, {f0, f_wrap}, {{{0.0, 0.42}}, {{0.0, 1.0}}}, dwell[3], motion[3]);
   add(
       "retreat", resting,
       [=](double u, TrueState& st) {
@@ -265,7 +265,7 @@ std::unique_ptr<TaskScript> make_bottle_open(int index, std::mt19937_64& rng,
         put(st, 1, left_leave.at(u));
         st.X_WO = {X_WBottle, X_WCap1};
       },
-      {f0, f_wrap}, {f0, f0}, {{{0.0, 1.0}}, {{0.0, 0.3}}}, dwell[4], motion[4]);
+      {f0, f_wrap}, {f0, f0}, {{{0.0, 1.0}}, {{0.0, 0.5}}}, dwell[4], motion[4]);
 
   core::Json params;
   params["index"] = index;

@@ -3,7 +3,10 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "../test_util.hpp"
+#include "dexpbd/constraints/pose_constraints.hpp"
 #include "dexpbd/core/se3.hpp"
 
 namespace dexpbd::constraints {
@@ -111,6 +114,63 @@ TEST(Frames, JsonRoundTripAndErrors) {
               (void)frame_from_json(j, "g.json: frames[2]");
             }).find("g.json: frames[2].kind"),
             std::string::npos);
+}
+
+TEST(PoseConstraints, EveryPairAndRegionTypeEnclosesTheSamples) {
+  core::ObjectLibrary library(kObjects);
+  const capture::Demonstration demo = sliding_can(10);
+  std::vector<FrameEvaluator> demos;
+  demos.emplace_back(demo, library);
+  const FrameRef com{FrameRef::Kind::kObject, "can", "com", Eigen::Isometry3d::Identity(), false};
+  FrameRef start = com;
+  start.start = true;
+  const FrameRef world{};
+  const SegmentSamples segment{{2}, {9}};
+  int skipped = -1;
+  const std::vector<PoseConstraint> arc =
+      generate_pose_constraints(demos, segment, {com}, {world, start, com}, {}, &skipped);
+  // (com, world) and (com, start:com), position and orientation, four region types each.
+  ASSERT_EQ(arc.size(), 2u * 2u * 4u);
+  EXPECT_EQ(skipped, 0);
+  for (const PoseConstraint& c : arc) {
+    EXPECT_EQ(c.samples, 7);
+    for (int k = 2; k < 9; ++k) {
+      Eigen::Isometry3d X_WA, X_WB;
+      ASSERT_TRUE(demos[0].pose_in_segment(c.a, 2, k, X_WA));
+      ASSERT_TRUE(demos[0].pose_in_segment(c.b, 2, k, X_WB));
+      EXPECT_TRUE(c.satisfied(X_WA, X_WB)) << c.id() << " sample " << k;
+    }
+  }
+  EXPECT_EQ(arc[0].id(), "position(can/com, world)/box");
+  // Relative to its own start frame: the com's displacement since sample 2 in that frame,
+  // computed here from the can's poses. The minimal ball's radius lies between half the
+  // diameter of the set and Jung's bound sqrt(3/8) * diameter.
+  const PoseConstraint& sphere = arc[9];
+  ASSERT_EQ(sphere.id(), "position(can/com, start:can/com)/sphere");
+  const Eigen::Isometry3d X_OF = library.get("005_tomato_soup_can")->frame("com").X_OF;
+  const Eigen::Isometry3d X_WStart = demo.objects[0].X_WO[2] * X_OF;
+  double diameter = 0.0;
+  for (int i = 2; i < 9; ++i) {
+    for (int j = 2; j < 9; ++j) {
+      const Eigen::Vector3d pi =
+          (X_WStart.inverse() * demo.objects[0].X_WO[i] * X_OF).translation();
+      const Eigen::Vector3d pj =
+          (X_WStart.inverse() * demo.objects[0].X_WO[j] * X_OF).translation();
+      diameter = std::max(diameter, (pi - pj).norm());
+    }
+  }
+  const double radius = sphere.region.get_if<SphereRegion>()->radius();
+  EXPECT_GT(diameter, 0.02);
+  EXPECT_GE(radius, 0.5 * diameter - 1e-9);
+  EXPECT_LE(radius, std::sqrt(3.0 / 8.0) * diameter + 1e-9);
+  // Node constraints: one end sample per demonstration.
+  PoseConstraintOptions node;
+  node.selection = SampleSelection::kEndSamples;
+  node.regions = {RegionType::kSphere};
+  const std::vector<PoseConstraint> goal =
+      generate_pose_constraints(demos, segment, {com}, {world}, node);
+  ASSERT_EQ(goal.size(), 2u);
+  EXPECT_EQ(goal[0].samples, 1);
 }
 
 }  // namespace

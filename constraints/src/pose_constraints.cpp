@@ -1,0 +1,93 @@
+// Position and orientation task constraints (constraints/pose_constraints.hpp).
+#include "dexpbd/constraints/pose_constraints.hpp"
+
+#include "dexpbd/core/error.hpp"
+#include "dexpbd/core/se3.hpp"
+
+namespace dexpbd::constraints {
+
+std::string to_string(PoseQuantity quantity) {
+  return quantity == PoseQuantity::kPosition ? "position" : "orientation";
+}
+
+Eigen::Vector3d pose_quantity(PoseQuantity quantity, const Eigen::Isometry3d& X_WA,
+                              const Eigen::Isometry3d& X_WB) {
+  const Eigen::Isometry3d X_BA = X_WB.inverse() * X_WA;
+  return quantity == PoseQuantity::kPosition ? Eigen::Vector3d(X_BA.translation())
+                                             : core::rotation_vector(X_BA.linear());
+}
+
+std::string PoseConstraint::id() const {
+  return to_string(quantity) + "(" + a.id() + ", " + b.id() + ")/" +
+         std::string(constraints::to_string(region.type()));
+}
+
+bool PoseConstraint::satisfied(const Eigen::Isometry3d& X_WA, const Eigen::Isometry3d& X_WB) const {
+  return region.contains(pose_quantity(quantity, X_WA, X_WB));
+}
+
+std::vector<Eigen::Vector3d> pose_samples(const std::vector<FrameEvaluator>& demos,
+                                          const SegmentSamples& segment, const FrameRef& a,
+                                          const FrameRef& b, PoseQuantity quantity,
+                                          SampleSelection selection) {
+  DEXPBD_DEMAND(segment.begin.size() == demos.size() && segment.end.size() == demos.size(),
+                "one sample range per demonstration");
+  std::vector<Eigen::Vector3d> points;
+  for (std::size_t d = 0; d < demos.size(); ++d) {
+    const int begin = segment.begin[d], end = segment.end[d];
+    Eigen::Isometry3d X_WA, X_WB;
+    if (selection == SampleSelection::kEndSamples) {
+      for (int k = end - 1; k >= begin; --k) {
+        if (demos[d].pose_in_segment(a, begin, k, X_WA) &&
+            demos[d].pose_in_segment(b, begin, k, X_WB)) {
+          points.push_back(pose_quantity(quantity, X_WA, X_WB));
+          break;
+        }
+      }
+      continue;
+    }
+    for (int k = begin; k < end; ++k) {
+      if (demos[d].pose_in_segment(a, begin, k, X_WA) &&
+          demos[d].pose_in_segment(b, begin, k, X_WB)) {
+        points.push_back(pose_quantity(quantity, X_WA, X_WB));
+      }
+    }
+  }
+  return points;
+}
+
+std::vector<PoseConstraint> generate_pose_constraints(const std::vector<FrameEvaluator>& demos,
+                                                      const SegmentSamples& segment,
+                                                      const std::vector<FrameRef>& frames,
+                                                      const std::vector<FrameRef>& extended,
+                                                      const PoseConstraintOptions& options,
+                                                      int* skipped) {
+  std::vector<PoseConstraint> out;
+  int none = 0;
+  for (const FrameRef& a : frames) {
+    for (const FrameRef& b : extended) {
+      if (a.id() == b.id()) continue;
+      for (PoseQuantity quantity : {PoseQuantity::kPosition, PoseQuantity::kOrientation}) {
+        const std::vector<Eigen::Vector3d> points =
+            pose_samples(demos, segment, a, b, quantity, options.selection);
+        if (points.empty()) {
+          ++none;
+          continue;
+        }
+        for (RegionType type : options.regions) {
+          PoseConstraint c;
+          c.quantity = quantity;
+          c.a = a;
+          c.b = b;
+          c.region = fit_region(type, points, options.fit);
+          c.samples = static_cast<int>(points.size());
+          out.push_back(std::move(c));
+        }
+      }
+    }
+  }
+  if (skipped != nullptr) *skipped = none;
+  return out;
+}
+
+}  // namespace dexpbd::constraints
