@@ -2,6 +2,7 @@ add_library(dexpbd_constraints STATIC
   src/regions.cpp
   src/frames.cpp
   src/pose_constraints.cpp
+  src/segment_constraints.cpp
   src/region_fit.cpp
   src/region_json.cpp
 )

@@ -221,7 +221,7 @@ std::unique_ptr<TaskScript> make_spoon_lift(int index, std::mt19937_64& rng,
   };
   press.force_begin = {f0, f0};
   press.force_end = {f_press, f0};
-  press.force_window = {{{0.0, 0.65}}, {{0.0, 1.0}}};
+  press.force_window = {{{0.0, 0.58}}, {{0.0, 1.0}}};
   script->add_phase(std::move(press), dwell[1], motion[1]);
 
   Phase grasp;
@@ -254,7 +254,7 @@ std::unique_ptr<TaskScript> make_spoon_lift(int index, std::mt19937_64& rng,
   };
   lift.force_begin = {f_press, f_pinch};
   lift.force_end = {f0, f_hold};
-  lift.force_window = {{{0.0, 0.3}}, {{0.0, 0.38}}};
+  lift.force_window = {{{0.0, 0.26}}, {{0.0, 0.38}}};
   script->add_phase(std::move(lift), dwell[3], motion[3]);
 
   core::Json params;

@@ -6,7 +6,10 @@
 #include <cmath>
 
 #include "../test_util.hpp"
+#include "dexpbd/capture/import.hpp"
+#include "dexpbd/capture/synth.hpp"
 #include "dexpbd/constraints/pose_constraints.hpp"
+#include "dexpbd/constraints/segment_constraints.hpp"
 #include "dexpbd/core/se3.hpp"
 
 namespace dexpbd::constraints {
@@ -171,6 +174,57 @@ TEST(PoseConstraints, EveryPairAndRegionTypeEnclosesTheSamples) {
       generate_pose_constraints(demos, segment, {com}, {world}, node);
   ASSERT_EQ(goal.size(), 2u);
   EXPECT_EQ(goal[0].samples, 1);
+}
+
+// Two synthesised spoon-lift demonstrations, imported; the true segments from the simulator.
+TEST(SegmentConstraints, PressingTheBowlGivesFingerSpoonAndSpoonTableContacts) {
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "dexpbd_frames_spoon";
+  std::filesystem::remove_all(dir);
+  capture::synth::SynthOptions synth;
+  synth.task = "spoon-lift";
+  synth.demos = 2;
+  synth.seed = 3;
+  synth.objects_root = kObjects;
+  const auto written = capture::synth::synthesize(synth, dir);
+  core::ObjectLibrary library(kObjects);
+  std::vector<capture::Demonstration> demos;
+  SegmentSamples press;
+  capture::ImportOptions import;
+  import.objects_root = kObjects;
+  for (const auto& w : written) {
+    demos.push_back(capture::import_session_file(w.session, import));
+    const auto truth = capture::synth::load_ground_truth(w.ground_truth);
+    ASSERT_EQ(truth.segments.at(1).name, "press_bowl");
+    press.begin.push_back(truth.begin_sample.at(1));
+    press.end.push_back(truth.end_sample.at(1));
+  }
+  std::vector<FrameEvaluator> evaluators;
+  for (const auto& d : demos) evaluators.emplace_back(d, library);
+  const SegmentConstraints c = generate_segment_constraints(evaluators, press);
+  std::vector<std::string> ids;
+  for (const ContactConstraint& k : c.contacts) ids.push_back(k.id());
+  const auto has = [&](const std::string& id) {
+    return std::find(ids.begin(), ids.end(), id) != ids.end();
+  };
+  EXPECT_TRUE(has("contact(right.index_distal, spoon)")) << ::testing::PrintToString(ids);
+  EXPECT_TRUE(has("contact(spoon, table)")) << ::testing::PrintToString(ids);
+  for (const ContactConstraint& k : c.contacts) EXPECT_GT(k.samples, 0) << k.id();
+  // The pressing fingertip's sensor carries a force constraint; both hands a configuration one.
+  bool index_force = false;
+  for (const ForceConstraint& f : c.forces) {
+    index_force |= f.id() == "force(right.index_distal)";
+    EXPECT_LE(f.min_newtons, f.max_newtons);
+  }
+  EXPECT_TRUE(index_force);
+  EXPECT_EQ(c.configurations.size(), 2u);
+  for (std::size_t d = 0; d < demos.size(); ++d) {
+    const capture::HandTrack& right =
+        demos[d].hands[0].name == "right" ? demos[d].hands[0] : demos[d].hands[1];
+    const ConfigurationConstraint& q =
+        c.configurations[0].hand == "right" ? c.configurations[0] : c.configurations[1];
+    EXPECT_TRUE(q.satisfied(right.q[static_cast<std::size_t>(press.begin[d])]));
+  }
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace
