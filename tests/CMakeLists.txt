@@ -36,7 +36,6 @@ dexpbd_test(capture/import_test)
 dexpbd_test(capture/synth_test)
 dexpbd_test(capture/synth_tasks_test)
 dexpbd_test(capture/rawlog_test)
-# Registered when its end-to-end recall test passes (issue 4, in progress).
-# dexpbd_test(segmentation/segmentation_test dexpbd::segmentation)
+dexpbd_test(segmentation/segmentation_test dexpbd::segmentation)
 dexpbd_test(constraints/regions_test dexpbd::constraints)
 dexpbd_test(constraints/frames_test dexpbd::constraints)

@@ -530,8 +530,8 @@ TEST(EndToEnd, SpoonLiftSegmentsMatchTheGroundTruth) {
   const EndToEndRun run = run_end_to_end("spoon-lift");
   for (const BoundaryScore& s : run.scores) EXPECT_EQ(s.found_segments, s.true_segments);
   EXPECT_TRUE(run.segmentation.consistency.rejected.empty());
-  // Fails today (0.833): the scripts' dwells are not the observable rests, see
-  // docs/segmentation.md#measured.
+  // 1.000 since the scripts' motions are perceptible up to the rests (docs/synth_tasks.md);
+  // 0.833 before, see docs/segmentation.md#measured.
   EXPECT_GE(run.pooled.recall, 0.9);
 }
 
