@@ -115,7 +115,9 @@ TrackerLog read_liberty_csv(const std::filesystem::path& path, LengthUnit unit,
   if (!reader.next_line(line)) {
     throw InputError(path.string(), "empty file: expected the header 'Time,w1,x1,y1,z1,...'");
   }
-  const auto header = internal::split_on(line, ',');
+  // Owned copies: `line` points into the reader's buffer, which the next line overwrites.
+  const auto header_views = internal::split_on(line, ',');
+  const std::vector<std::string> header(header_views.begin(), header_views.end());
   if (header.empty() || header[0] != "Time") {
     throw InputError(reader.where(), "expected the header to start with 'Time'");
   }
@@ -163,7 +165,7 @@ TrackerLog read_liberty_csv(const std::filesystem::path& path, LengthUnit unit,
       std::array<double, 7> v{};
       for (std::size_t i = 0; i < 7 && ok; ++i) {
         const auto index = static_cast<std::size_t>(columns.index[i]);
-        ok = reader.number(fields[index], std::string(header[index]), v[i]);
+        ok = reader.number(fields[index], header[index], v[i]);
       }
       Eigen::Quaterniond q;
       ok = ok && reader.unit_quaternion(Eigen::Vector4d(v[0], v[1], v[2], v[3]), q);
