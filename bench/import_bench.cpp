@@ -127,28 +127,11 @@ void report(benchmark::State& state, const capture::Demonstration& demo, double 
   state.counters["samples_per_s"] = static_cast<double>(demo.num_samples()) / seconds;
 }
 
-// The whole import, as `dexpbd import` runs it.
-void BM_ImportWithContacts(benchmark::State& state) {
+// Imports the recording every iteration (with or without contacts) and reports the rates.
+void time_import(benchmark::State& state, bool contacts) {
   capture::ImportOptions options;
   options.objects_root = kObjects;
-  const fs::path& session = session_file();
-  capture::Demonstration demo;
-  double total = 0.0;
-  for (auto _ : state) {
-    const auto t0 = std::chrono::steady_clock::now();
-    demo = capture::import_session_file(session, options);
-    total += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    benchmark::DoNotOptimize(demo.contacts.data());
-  }
-  report(state, demo, total / static_cast<double>(state.iterations()));
-}
-BENCHMARK(BM_ImportWithContacts)->Unit(benchmark::kMillisecond)->MinTime(2.0);
-
-// Parsing + synchronisation only (no contacts): the share of the device logs.
-void BM_ImportWithoutContacts(benchmark::State& state) {
-  capture::ImportOptions options;
-  options.objects_root = kObjects;
-  options.contacts = false;
+  options.contacts = contacts;
   const fs::path& session = session_file();
   capture::Demonstration demo;
   double total = 0.0;
@@ -160,6 +143,13 @@ void BM_ImportWithoutContacts(benchmark::State& state) {
   }
   report(state, demo, total / static_cast<double>(state.iterations()));
 }
+
+// The whole import, as `dexpbd import` runs it.
+void BM_ImportWithContacts(benchmark::State& state) { time_import(state, true); }
+BENCHMARK(BM_ImportWithContacts)->Unit(benchmark::kMillisecond)->MinTime(2.0);
+
+// Parsing + synchronisation only (no contacts): the share of the device logs.
+void BM_ImportWithoutContacts(benchmark::State& state) { time_import(state, false); }
 BENCHMARK(BM_ImportWithoutContacts)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 
 // Hand frames through the hand model for both hands (what later stages call on a demo).
