@@ -8,10 +8,12 @@ add_library(dexpbd_app STATIC
   src/cmd_import.cpp
   src/cmd_synth.cpp
   src/cmd_rawlog.cpp
+  src/cmd_learn.cpp
+  src/cmd_show.cpp
 )
 add_library(dexpbd::app ALIAS dexpbd_app)
 target_include_directories(dexpbd_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(dexpbd_app PUBLIC dexpbd::core dexpbd::capture CLI11::CLI11)
+target_link_libraries(dexpbd_app PUBLIC dexpbd::core dexpbd::capture dexpbd::constraints CLI11::CLI11)
 target_compile_definitions(dexpbd_app PRIVATE DEXPBD_VERSION="${PROJECT_VERSION}")
 dexpbd_warnings(dexpbd_app)
 

@@ -17,6 +17,7 @@ add_library(dexpbd_core STATIC
   src/collision_query.cpp
   src/collision_motion.cpp
   src/rosenbrock.cpp
+  src/hand_map.cpp
 )
 add_library(dexpbd::core ALIAS dexpbd_core)
 target_include_directories(dexpbd_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

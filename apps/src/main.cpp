@@ -16,6 +16,8 @@ int main(int argc, char** argv) {
   dexpbd::app::register_import(app, body);
   dexpbd::app::register_synth(app, body);
   dexpbd::app::register_rawlog(app, body);
+  dexpbd::app::register_learn(app, body);
+  dexpbd::app::register_show(app, body);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -35,23 +35,32 @@ std::vector<Eigen::Vector3d> pose_samples(const std::vector<FrameEvaluator>& dem
   std::vector<Eigen::Vector3d> points;
   for (std::size_t d = 0; d < demos.size(); ++d) {
     const int begin = segment.begin[d], end = segment.end[d];
-    Eigen::Isometry3d X_WA, X_WB;
+    const capture::FrameTrack& ta = demos[d].cached(a);
+    const capture::FrameTrack& tb = demos[d].cached(b);
+    // A start frame holds its pose at the first sample at or after `begin` where it is known.
+    const auto first_valid = [&](const capture::FrameTrack& t) {
+      int k = begin;
+      while (k < end && !t.valid[static_cast<std::size_t>(k)]) ++k;
+      return k;
+    };
+    const int a_start = a.start ? first_valid(ta) : -1;
+    const int b_start = b.start ? first_valid(tb) : -1;
+    const auto sample = [&](int k) {
+      const int ka = a.start ? a_start : k;
+      const int kb = b.start ? b_start : k;
+      if (ka > k || kb > k) return false;  // a start frame not known yet at k
+      const auto ua = static_cast<std::size_t>(ka), ub = static_cast<std::size_t>(kb);
+      if (!ta.valid[ua] || !tb.valid[ub]) return false;
+      points.push_back(pose_quantity(quantity, ta.X_WF[ua], tb.X_WF[ub]));
+      return true;
+    };
     if (selection == SampleSelection::kEndSamples) {
       for (int k = end - 1; k >= begin; --k) {
-        if (demos[d].pose_in_segment(a, begin, k, X_WA) &&
-            demos[d].pose_in_segment(b, begin, k, X_WB)) {
-          points.push_back(pose_quantity(quantity, X_WA, X_WB));
-          break;
-        }
+        if (sample(k)) break;
       }
       continue;
     }
-    for (int k = begin; k < end; ++k) {
-      if (demos[d].pose_in_segment(a, begin, k, X_WA) &&
-          demos[d].pose_in_segment(b, begin, k, X_WB)) {
-        points.push_back(pose_quantity(quantity, X_WA, X_WB));
-      }
-    }
+    for (int k = begin; k < end; ++k) sample(k);
   }
   return points;
 }

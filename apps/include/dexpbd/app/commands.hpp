@@ -24,6 +24,8 @@ void register_ik(CLI::App& app, CommandBody& slot);
 void register_import(CLI::App& app, CommandBody& slot);
 void register_synth(CLI::App& app, CommandBody& slot);
 void register_rawlog(CLI::App& app, CommandBody& slot);
+void register_learn(CLI::App& app, CommandBody& slot);
+void register_show(CLI::App& app, CommandBody& slot);
 
 /// Writes a `--report` JSON file atomically (no-op for an empty path). Every report carries
 /// {"command", "version", "status"} plus the command's fields.

@@ -63,8 +63,11 @@ class FrameEvaluator {
 
   const capture::Demonstration& demonstration() const { return demo_; }
 
- private:
+  /// The moving frame's track, computed on first use and cached (the start flag is ignored).
+  /// Not thread-safe on first use; once every frame was asked for, concurrent calls only read.
   const capture::FrameTrack& cached(const FrameRef& frame) const;
+
+ private:
   const capture::Demonstration& demo_;
   core::ObjectLibrary& objects_;
   std::map<std::string, std::map<std::string, capture::FrameTrack>> hands_;  // hand -> frames
