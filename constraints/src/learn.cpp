@@ -350,6 +350,7 @@ LearnResult learn_strategy(const std::vector<capture::Demonstration>& all_demos,
               std::max(1, static_cast<int>(std::lround(options.node_window_s * kept[k]->rate_hz)));
           window.begin[k] = std::max(window.begin[k], window.end[k] - w);
         }
+        so.contacts.min_fraction = options.node_contact_fraction;
       }
       so.selection = SampleSelection::kWholeSegment;
       add_segment_constraints(into, generate_segment_constraints(evaluators, window, so));
@@ -383,6 +384,7 @@ LearnResult learn_strategy(const std::vector<capture::Demonstration>& all_demos,
                       {"skip_rigid_pairs", options.skip_rigid_pairs},
                       {"contact_min_fraction", options.segment.contacts.min_fraction},
                       {"node_window_s", options.node_window_s},
+                      {"node_contact_fraction", options.node_contact_fraction},
                       {"demonstrations", demos}};
   validate(graph, "learned strategy graph");
   return result;

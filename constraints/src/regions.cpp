@@ -322,4 +322,22 @@ double ConeCutRegion::volume() const {
   return std::numbers::pi * tan_ * tan_ * (far_ * far_ * far_ - near_ * near_ * near_) / 3.0;
 }
 
+Region enlarged(const Region& region, double margin) {
+  DEXPBD_DEMAND(std::isfinite(margin) && margin >= 0.0, "margin must be finite and >= 0");
+  if (const auto* b = region.get_if<BoxRegion>()) {
+    return BoxRegion(b->center(), b->rotation(),
+                     b->half_extents() + Eigen::Vector3d::Constant(margin));
+  }
+  if (const auto* s = region.get_if<SphereRegion>()) {
+    return SphereRegion(s->center(), s->radius() + margin);
+  }
+  if (const auto* c = region.get_if<CylinderRegion>()) {
+    return CylinderRegion(c->center(), c->axis(), c->radius() + margin, c->half_height() + margin);
+  }
+  const ConeCutRegion& k = *region.get_if<ConeCutRegion>();
+  const double back = margin / std::sin(k.half_angle());
+  return ConeCutRegion(k.apex() - back * k.axis(), k.axis(), k.half_angle(),
+                       k.near() + back - margin, k.far() + back + margin);
+}
+
 }  // namespace dexpbd::constraints

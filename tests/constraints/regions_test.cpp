@@ -251,6 +251,56 @@ TEST(Regions, SamplingIsDeterministic) {
   }
 }
 
+TEST(Regions, EnlargedContainsTheMarginNeighbourhoodAndIsTight) {
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> n01;
+  for (const Region& r : example_regions()) {
+    for (double margin : {0.0, 0.01, 0.1}) {
+      const Region big = enlarged(r, margin);
+      ASSERT_EQ(big.type(), r.type());
+      // Every point within `margin` of the region is inside (points of the region pushed out by
+      // up to the margin in a random direction).
+      for (int i = 0; i < 2000; ++i) {
+        Vector3d dir(n01(rng), n01(rng), n01(rng));
+        dir.normalize();
+        const Vector3d p = r.sample(rng) + (margin * (i % 2 == 0 ? 1.0 : 0.999)) * dir;
+        EXPECT_LE(big.signed_distance(p), 1e-12) << to_string(r.type()) << " margin " << margin;
+      }
+      // Points on the boundary pushed out along the outward normal by the margin lie on the
+      // enlarged boundary for the box faces, the ball, the cylinder's mantle and caps and the
+      // cone's mantle: the enlargement is no larger than needed there.
+      if (margin > 0.0 && r.type() != RegionType::kConeCut) {
+        int on_boundary = 0;
+        for (int i = 0; i < 500; ++i) {
+          Vector3d q = r.project(Vector3d(n01(rng), n01(rng), n01(rng)) * 10.0);
+          const Vector3d g = r.gradient(q);
+          const double d = big.signed_distance(q + margin * g);
+          EXPECT_LE(d, 1e-9);
+          if (d > -1e-9) ++on_boundary;
+        }
+        EXPECT_GT(on_boundary, 400) << to_string(r.type())
+                                    << ": most outward points are on the "
+                                       "enlarged boundary";
+      }
+    }
+  }
+  const BoxRegion box(Vector3d(1, 2, 3), Matrix3d::Identity(), Vector3d(0.1, 0.2, 0.3));
+  // Cone cut: tight on the mantle and on the cap centres (its rims round off in the true
+  // neighbourhood, the enlarged frustum keeps sharp rims).
+  const ConeCutRegion cone(Vector3d(0.1, 0, 0), Vector3d::UnitZ(), 0.4, 0.2, 0.6);
+  const Region big_cone = enlarged(cone, 0.03);
+  const double t_mid = 0.4;
+  const Vector3d mantle = cone.apex() + Vector3d(t_mid * std::tan(0.4), 0, t_mid);
+  const Vector3d normal(std::cos(0.4), 0, -std::sin(0.4));
+  EXPECT_NEAR(big_cone.signed_distance(mantle + 0.03 * normal), 0.0, 1e-12);
+  EXPECT_NEAR(big_cone.signed_distance(cone.apex() + Vector3d(0, 0, 0.2 - 0.03)), 0.0, 1e-12);
+  EXPECT_NEAR(big_cone.signed_distance(cone.apex() + Vector3d(0, 0, 0.6 + 0.03)), 0.0, 1e-12);
+  const Region big_box = enlarged(box, 0.05);
+  EXPECT_TRUE(big_box.get_if<BoxRegion>()->half_extents().isApprox(Vector3d(0.15, 0.25, 0.35)));
+  const Region big_ball = enlarged(SphereRegion(Vector3d::Zero(), 0.2), 0.05);
+  EXPECT_DOUBLE_EQ(big_ball.get_if<SphereRegion>()->radius(), 0.25);
+}
+
 TEST(RegionsJson, RoundTrip) {
   for (const Region& r : example_regions()) {
     const nlohmann::json j = region_to_json(r);

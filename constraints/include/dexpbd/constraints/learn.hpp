@@ -43,6 +43,11 @@ struct LearnOptions {
   /// Node contacts, forces and joint ranges come from each segment's last samples, this long [s]
   /// (one sample at least); node pose constraints from the last sample.
   double node_window_s = 0.2;
+  /// A contact takes part in a node when measured in at least this fraction of the node
+  /// window's samples (all demonstrations). Lower than the segments' 95 %: the window is short
+  /// (5 samples x 6 demonstrations at 25 Hz), one sample lost to sensor noise near the contact
+  /// threshold costs 3 %.
+  double node_contact_fraction = 0.8;
   /// Worker threads for the region fits (0: all cores). The result does not depend on it.
   int threads = 0;
 };

@@ -212,4 +212,11 @@ class Region {
   Variant v_;
 };
 
+/// A region of the same type that contains every point within `margin` (>= 0, units of the
+/// region) of `region`: box half extents, sphere radius, cylinder radius and half height grow
+/// by the margin (the smallest such box, ball, cylinder); a cone cut keeps its axis and
+/// half-angle, its apex moves back by margin / sin(half-angle) (lateral surface offset by the
+/// margin) and its cuts move out by the margin. The correspondence relaxation uses it.
+Region enlarged(const Region& region, double margin);
+
 }  // namespace dexpbd::constraints
