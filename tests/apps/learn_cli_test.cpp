@@ -1,0 +1,131 @@
+// The learning commands end to end: dexpbd synth -> import -> learn -> show (and relax), as the
+// README and issue 4 run them, on six synthesised spoon-lift demonstrations.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "../test_util.hpp"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+using dexpbd::test::CommandRun;
+CommandRun run(const std::string& args) { return dexpbd::test::run_dexpbd(args); }
+json read(const fs::path& p) { return json::parse(std::ifstream(p)); }
+
+class LearnCli : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = fs::temp_directory_path() / ("dexpbd_learn_cli_" + std::to_string(::getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    const CommandRun synth = run("synth --task spoon-lift --demos 6 --seed 1 -o " +
+                                 (dir_ / "raw").string() + " --datasets " DEXPBD_DATASETS_DIR);
+    ASSERT_EQ(synth.exit_code, 0) << synth.output;
+    const CommandRun import = run("import " + (dir_ / "raw").string() + "/* -o " +
+                                  (dir_ / "demos").string() + " --datasets " DEXPBD_DATASETS_DIR);
+    ASSERT_EQ(import.exit_code, 0) << import.output;
+  }
+  static void TearDownTestSuite() { fs::remove_all(dir_); }
+  static fs::path dir_;
+};
+fs::path LearnCli::dir_;
+
+// Finds constraints of one node or arc by type and (a, b).
+int count_contacts(const json& list, const std::string& a, const std::string& b) {
+  int n = 0;
+  for (const json& c : list) {
+    if (c["type"] == "contact" && c["a"] == a && c["b"] == b) ++n;
+  }
+  return n;
+}
+
+TEST_F(LearnCli, LearnGivesTheTruthsSegmentsThePressContactsAndCounts) {
+  const fs::path graph = dir_ / "strategy.json", report = dir_ / "learn_report.json";
+  const CommandRun learn = run("learn " + (dir_ / "demos").string() + " -o " + graph.string() +
+                               " --report " + report.string() + " --datasets " DEXPBD_DATASETS_DIR);
+  ASSERT_EQ(learn.exit_code, 0) << learn.output;
+  std::printf("%s", learn.output.c_str());
+  const json truth = read(dir_ / "raw" / "spoon-lift_000" / "truth.json");
+  const std::size_t truth_segments = truth["segments"].size();
+  const json r = read(report);
+  EXPECT_EQ(r["status"], "ok");
+  EXPECT_EQ(r["segment_count"].get<std::size_t>(), truth_segments);
+  EXPECT_EQ(r["demonstrations_kept"].size(), 6u);
+  // Counts by type and by node/arc.
+  const json& counts = r["constraints"];
+  for (const char* type : {"position", "orientation", "contact", "configuration", "force"}) {
+    EXPECT_GT(counts["by_type"].value(type, 0), 0) << type;
+  }
+  for (const char* region : {"box", "sphere", "cylinder", "cone_cut"}) {
+    EXPECT_EQ(counts["by_region"][region], counts["by_type"]["position"].get<int>() * 2 / 4)
+        << region;
+  }
+  EXPECT_EQ(counts["nodes"].size(), truth_segments + 1);
+  EXPECT_EQ(counts["arcs"].size(), truth_segments);
+  EXPECT_EQ(counts["total"].get<int>(),
+            counts["nodes_total"].get<int>() + counts["arcs_total"].get<int>());
+  // The press segment (truth segment 1, "press_bowl"): fingertip-spoon and spoon-table.
+  ASSERT_EQ(truth["segments"][1]["name"], "press_bowl");
+  const json g = read(graph);
+  EXPECT_EQ(g["format"], "dexpbd.strategy_graph");
+  EXPECT_EQ(count_contacts(g["arcs"][1]["constraints"], "right.index_distal", "spoon"), 1);
+  EXPECT_EQ(count_contacts(g["arcs"][1]["constraints"], "spoon", "table"), 1);
+  EXPECT_EQ(count_contacts(g["nodes"][2]["constraints"], "right.index_distal", "spoon"), 1);
+  EXPECT_EQ(count_contacts(g["nodes"][2]["constraints"], "spoon", "table"), 1);
+
+  // show: the summary, a node's list, DOT.
+  const CommandRun show = run("show " + graph.string());
+  ASSERT_EQ(show.exit_code, 0) << show.output;
+  EXPECT_NE(show.output.find(std::to_string(counts["total"].get<int>()) + " constraints"),
+            std::string::npos)
+      << show.output;
+  EXPECT_NE(show.output.find("held contacts: right.index_distal<>spoon, spoon<>table"),
+            std::string::npos)
+      << show.output;
+  const CommandRun list = run("show " + graph.string() + " --list node:2");
+  ASSERT_EQ(list.exit_code, 0);
+  EXPECT_NE(list.output.find("contact(right.index_distal, spoon)"), std::string::npos);
+  const fs::path dot = dir_ / "strategy.dot";
+  const CommandRun d = run("show " + graph.string() + " --dot " + dot.string());
+  ASSERT_EQ(d.exit_code, 0) << d.output;
+  std::ifstream in(dot);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(text.rfind("digraph strategy {", 0), 0u);
+  EXPECT_NE(text.find("n3 -> n4"), std::string::npos);
+  if (std::system("command -v dot >/dev/null 2>&1") == 0) {
+    EXPECT_TRUE(fs::exists(dir_ / "strategy.svg")) << d.output;
+  }
+}
+
+TEST_F(LearnCli, BadInputExitsTwoNamingTheProblem) {
+  const fs::path empty = dir_ / "empty";
+  fs::create_directories(empty);
+  CommandRun r = run("learn " + empty.string() + " -o " + (dir_ / "x.json").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.output.find(empty.string() + ": folder holds no demonstration"), std::string::npos)
+      << r.output;
+  // A file that is not a demonstration.
+  const fs::path bad = dir_ / "bad";
+  fs::create_directories(bad);
+  std::ofstream(bad / "a.json") << "{\"schema_version\": 1}\n";
+  r = run("learn " + bad.string() + " -o " + (dir_ / "x.json").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.output.find((bad / "a.json").string()), std::string::npos) << r.output;
+  r = run("learn " + (dir_ / "demos").string() + " -o " + (dir_ / "x.json").string() +
+          " --regions box,torus");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.output.find("--regions torus"), std::string::npos) << r.output;
+  r = run("show " + (dir_ / "demos" / "spoon-lift_000.json").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.output.find("spoon-lift_000.json"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir_ / "x.json"));
+}
+
+}  // namespace
