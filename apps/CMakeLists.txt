@@ -10,6 +10,7 @@ add_library(dexpbd_app STATIC
   src/cmd_rawlog.cpp
   src/cmd_learn.cpp
   src/cmd_show.cpp
+  src/cmd_relax.cpp
 )
 add_library(dexpbd::app ALIAS dexpbd_app)
 target_include_directories(dexpbd_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

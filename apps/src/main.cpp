@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
   dexpbd::app::register_rawlog(app, body);
   dexpbd::app::register_learn(app, body);
   dexpbd::app::register_show(app, body);
+  dexpbd::app::register_relax(app, body);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

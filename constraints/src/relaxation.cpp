@@ -29,6 +29,18 @@ std::optional<std::pair<std::string, std::string>> model_part(const std::string&
 
 }  // namespace
 
+std::optional<double> RelaxationOptions::finger_margin(const std::string& hand,
+                                                       const std::string& finger) const {
+  if (const auto h = hand_finger_position_margins.find(hand);
+      h != hand_finger_position_margins.end()) {
+    if (const auto f = h->second.find(finger); f != h->second.end()) return f->second;
+  }
+  if (const auto f = finger_position_margins.find(finger); f != finger_position_margins.end()) {
+    return f->second;
+  }
+  return std::nullopt;
+}
+
 std::optional<std::string> finger_of(const FrameRef& frame) {
   const auto part = hand_part(frame);
   if (!part) return std::nullopt;
@@ -41,19 +53,19 @@ double frame_margin(const FrameRef& frame, PoseQuantity quantity,
   if (!part) return 0.0;
   if (const auto finger = core::human_finger_of(part->second)) {
     if (quantity == PoseQuantity::kOrientation) return options.finger_orientation_margin;
-    const auto it = options.finger_position_margins.find(*finger);
-    if (it == options.finger_position_margins.end()) {
+    const auto m = options.finger_margin(part->first, *finger);
+    if (!m) {
       throw InputError("relaxation options", "no position margin for finger '" + *finger +
                                                  "' (frame " + frame.id() + ")");
     }
-    return it->second;
+    return *m;
   }
   return quantity == PoseQuantity::kPosition ? options.wrist_position_margin
                                              : options.wrist_orientation_margin;
 }
 
-bool demonstrated_joint_range(const StrategyGraph& graph, const std::string& hand,
-                              Eigen::VectorXd& lower, Eigen::VectorXd& upper) {
+bool graph_joint_range(const StrategyGraph& graph, const std::string& hand, Eigen::VectorXd& lower,
+                       Eigen::VectorXd& upper) {
   bool any = false;
   for (const StrategyArc& arc : graph.arcs) {
     for (const TaskConstraint& c : arc.constraints) {
@@ -91,11 +103,10 @@ RelaxationResult relax_strategy(const StrategyGraph& human, const core::HandMap&
     }
     for (const std::string& finger : core::human_finger_names()) {
       if (!c->finger_mapped(finger)) continue;
-      const auto it = options.finger_position_margins.find(finger);
-      if (it == options.finger_position_margins.end() || !std::isfinite(it->second) ||
-          it->second < 0.0) {
-        throw InputError("relaxation options",
-                         "finger '" + finger + "' needs a position margin >= 0 [m]");
+      const auto m = options.finger_margin(h.name, finger);
+      if (!m || !std::isfinite(*m) || *m < 0.0) {
+        throw InputError("relaxation options", "finger '" + finger + "' of hand '" + h.name +
+                                                   "' needs a position margin >= 0 [m]");
       }
     }
   }
@@ -133,7 +144,7 @@ RelaxationResult relax_strategy(const StrategyGraph& human, const core::HandMap&
                    *core::human_finger_of(f->channel) + " finger";
         }
       } else if (std::holds_alternative<ConfigurationConstraint>(c.value)) {
-        reason = "human joint-space hypercube: no counterpart in the robot's joints";
+        reason = "joint space: human joint angles have no counterpart in the robot's joints";
       }
       if (!reason.empty()) {
         result.dropped.push_back({c.id, where, c.name(), reason});
@@ -164,7 +175,16 @@ RelaxationResult relax_strategy(const StrategyGraph& human, const core::HandMap&
   result.graph.embodiment.robot_file = robot_file;
   result.graph.embodiment.hand_map = hand_map;
   core::Json report = relaxation_report;
-  report["summary"] = to_json(result, options);
+  core::Json summary = to_json(result, options);
+  // The graph keeps the dropped ids by reason; the names are in the command's report.
+  core::Json ids = core::Json::object();
+  for (const DroppedConstraint& d : result.dropped) {
+    const auto colon = d.reason.find(": ");
+    ids[colon == std::string::npos ? d.reason : d.reason.substr(colon + 2)].push_back(d.id);
+  }
+  summary.erase("dropped");
+  summary["dropped_ids_by_reason"] = ids;
+  report["summary"] = summary;
   result.graph.embodiment.relaxation = report;
   validate(result.graph, "relaxed strategy graph");
   return result;
@@ -182,7 +202,8 @@ core::Json to_json(const RelaxationResult& r, const RelaxationOptions& o) {
            {{"wrist_position_m", o.wrist_position_margin},
             {"wrist_orientation_rad", o.wrist_orientation_margin},
             {"finger_orientation_rad", o.finger_orientation_margin},
-            {"finger_position_m", o.finger_position_margins}}},
+            {"finger_position_m", o.finger_position_margins},
+            {"hand_finger_position_m", o.hand_finger_position_margins}}},
           {"enlarged", r.enlarged},
           {"enlarged_by_type", r.enlarged_by_type},
           {"dropped_count", r.dropped.size()},

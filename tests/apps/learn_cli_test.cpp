@@ -31,11 +31,16 @@ class LearnCli : public ::testing::Test {
     const CommandRun import = run("import " + (dir_ / "raw").string() + "/* -o " +
                                   (dir_ / "demos").string() + " --datasets " DEXPBD_DATASETS_DIR);
     ASSERT_EQ(import.exit_code, 0) << import.output;
+    learn_ = run("learn " + (dir_ / "demos").string() + " -o " + (dir_ / "strategy.json").string() +
+                 " --report " + (dir_ / "learn_report.json").string() +
+                 " --datasets " DEXPBD_DATASETS_DIR);
   }
   static void TearDownTestSuite() { fs::remove_all(dir_); }
   static fs::path dir_;
+  static CommandRun learn_;
 };
 fs::path LearnCli::dir_;
+CommandRun LearnCli::learn_;
 
 // Finds constraints of one node or arc by type and (a, b).
 int count_contacts(const json& list, const std::string& a, const std::string& b) {
@@ -48,10 +53,8 @@ int count_contacts(const json& list, const std::string& a, const std::string& b)
 
 TEST_F(LearnCli, LearnGivesTheTruthsSegmentsThePressContactsAndCounts) {
   const fs::path graph = dir_ / "strategy.json", report = dir_ / "learn_report.json";
-  const CommandRun learn = run("learn " + (dir_ / "demos").string() + " -o " + graph.string() +
-                               " --report " + report.string() + " --datasets " DEXPBD_DATASETS_DIR);
-  ASSERT_EQ(learn.exit_code, 0) << learn.output;
-  std::printf("%s", learn.output.c_str());
+  ASSERT_EQ(learn_.exit_code, 0) << learn_.output;
+  std::printf("%s", learn_.output.c_str());
   const json truth = read(dir_ / "raw" / "spoon-lift_000" / "truth.json");
   const std::size_t truth_segments = truth["segments"].size();
   const json r = read(report);
@@ -102,6 +105,73 @@ TEST_F(LearnCli, LearnGivesTheTruthsSegmentsThePressContactsAndCounts) {
   if (std::system("command -v dot >/dev/null 2>&1") == 0) {
     EXPECT_TRUE(fs::exists(dir_ / "strategy.svg")) << d.output;
   }
+}
+
+TEST_F(LearnCli, RelaxComparesWorkspacesEnlargesHandConstraintsAndDropsTheLittleFinger) {
+  ASSERT_EQ(learn_.exit_code, 0) << learn_.output;
+  const fs::path relaxed = dir_ / "relaxed.json", report = dir_ / "relax_report.json";
+  // Lighter workspace sampling than the default keeps the test short.
+  const CommandRun r = run("relax " + (dir_ / "strategy.json").string() + " -o " +
+                           relaxed.string() + " --report " + report.string() +
+                           " --samples 4000 --robot-samples 40000 --datasets " DEXPBD_DATASETS_DIR);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::printf("%s", r.output.c_str());
+  const json rep = read(report);
+  ASSERT_EQ(rep["workspace_comparisons"].size(), 2u);  // both hands
+  for (const json& w : rep["workspace_comparisons"]) {
+    ASSERT_EQ(w["fingers"].size(), 4u);
+    EXPECT_EQ(w["unmapped_fingers"], json::array({"little"}));
+    EXPECT_LE(w["objective_m"].get<double>(), w["before_objective_m"].get<double>());
+    for (const json& f : w["fingers"]) {
+      EXPECT_GE(f["mean_distance_m"].get<double>(), 0.0);
+      EXPECT_LT(f["mean_distance_m"].get<double>(), 0.03) << f;
+    }
+  }
+  EXPECT_GT(rep["enlarged"].get<int>(), 0);
+  EXPECT_GT(rep["dropped_by_reason"]["the robot hand has no little finger"].get<int>(), 0);
+  EXPECT_GT(rep["dropped_by_reason"]["human joint angles have no counterpart in the robot's "
+                                     "joints"]
+                .get<int>(),
+            0);
+  EXPECT_EQ(rep["constraints_after"]["total"].get<int>(),
+            rep["constraints_before"]["total"].get<int>() - rep["dropped_count"].get<int>());
+  const json g = read(relaxed);
+  EXPECT_EQ(g["embodiment"]["kind"], "robot");
+  EXPECT_EQ(g["embodiment"]["robot"], "bimanual_lwr4_allegro");
+  for (const json& arc : g["arcs"]) {
+    for (const json& c : arc["constraints"]) {
+      if (c["type"] == "position" && c["a"] == "right/wrist" && c["b"] == "world") {
+        EXPECT_DOUBLE_EQ(c["relaxed_by"].get<double>(), 0.04);
+      }
+      EXPECT_EQ(c.dump().find("little"), std::string::npos) << c;
+      EXPECT_NE(c["type"], "configuration");
+    }
+  }
+  // Margins given on the command line replace the comparison.
+  const CommandRun given =
+      run("relax " + (dir_ / "strategy.json").string() + " -o " + (dir_ / "given.json").string() +
+          " --finger-margin thumb=0.001 --finger-margin index=0.002 --finger-margin middle=0.003"
+          " --finger-margin ring=0.004 --datasets " DEXPBD_DATASETS_DIR);
+  ASSERT_EQ(given.exit_code, 0) << given.output;
+  EXPECT_EQ(given.output.find("objective"), std::string::npos) << given.output;
+  bool seen = false;
+  const json given_graph = read(dir_ / "given.json");
+  for (const json& c : given_graph["arcs"][1]["constraints"]) {
+    if (c["type"] == "position" && c["a"] == "right/index_tip" && c["b"] == "spoon/bowl") {
+      EXPECT_DOUBLE_EQ(c["relaxed_by"].get<double>(), 0.002);
+      seen = true;
+    }
+  }
+  EXPECT_TRUE(seen);
+  // A relaxed graph cannot be relaxed again; a bad margin names the option.
+  CommandRun again = run("relax " + relaxed.string() + " -o " + (dir_ / "x.json").string() +
+                         " --datasets " DEXPBD_DATASETS_DIR);
+  EXPECT_EQ(again.exit_code, 2);
+  EXPECT_NE(again.output.find("already relaxed"), std::string::npos) << again.output;
+  again = run("relax " + (dir_ / "strategy.json").string() + " -o " + (dir_ / "x.json").string() +
+              " --finger-margin pinky=1 --datasets " DEXPBD_DATASETS_DIR);
+  EXPECT_EQ(again.exit_code, 2);
+  EXPECT_NE(again.output.find("--finger-margin pinky=1"), std::string::npos) << again.output;
 }
 
 TEST_F(LearnCli, BadInputExitsTwoNamingTheProblem) {

@@ -425,7 +425,7 @@ TEST(Relaxation, EnlargesExactlyTheHandConstraintsAndDropsTheLittleFinger) {
 TEST(Relaxation, DemonstratedJointRangeIsTheUnionOfTheArcsHypercubes) {
   const StrategyGraph& g = spoon().result.graph;
   Eigen::VectorXd lower, upper;
-  ASSERT_TRUE(demonstrated_joint_range(g, "right", lower, upper));
+  ASSERT_TRUE(graph_joint_range(g, "right", lower, upper));
   ASSERT_EQ(lower.size(), 20);
   for (const StrategyArc& a : g.arcs) {
     for (const TaskConstraint& c : a.constraints) {
@@ -435,7 +435,7 @@ TEST(Relaxation, DemonstratedJointRangeIsTheUnionOfTheArcsHypercubes) {
       }
     }
   }
-  EXPECT_FALSE(demonstrated_joint_range(g, "nobody", lower, upper));
+  EXPECT_FALSE(graph_joint_range(g, "nobody", lower, upper));
 }
 
 TEST(StrategyGraphDot, ListsEveryNodeAndArc) {

@@ -8,6 +8,7 @@
 #pragma once
 
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -25,8 +26,14 @@ struct RelaxationOptions {
   /// wrist's orientation; 0 by default).
   double finger_orientation_margin = 0.0;
   /// Position constraints on a finger frame grow by the finger's margin [m]: human finger name
-  /// -> margin (from the workspace comparison). Every mapped finger needs one.
+  /// -> margin (from the workspace comparison), for every hand ...
   std::map<std::string, double> finger_position_margins;
+  /// ... unless given for the hand: hand name -> finger -> margin [m]. Every mapped finger of
+  /// every hand needs a margin from one of the two.
+  std::map<std::string, std::map<std::string, double>> hand_finger_position_margins;
+
+  /// The finger's position margin of `hand`, or nullopt when none is given.
+  std::optional<double> finger_margin(const std::string& hand, const std::string& finger) const;
 };
 
 /// Why a constraint was removed.
@@ -70,7 +77,7 @@ core::Json to_json(const RelaxationResult& result, const RelaxationOptions& opti
 /// The demonstrated joint hypercube of a hand: the union of its configuration constraints over
 /// the graph's arcs (lower = min, upper = max per joint). False when it has none (a keypoint
 /// recording without joint angles).
-bool demonstrated_joint_range(const StrategyGraph& graph, const std::string& hand,
-                              Eigen::VectorXd& lower, Eigen::VectorXd& upper);
+bool graph_joint_range(const StrategyGraph& graph, const std::string& hand, Eigen::VectorXd& lower,
+                       Eigen::VectorXd& upper);
 
 }  // namespace dexpbd::constraints
