@@ -21,7 +21,10 @@ build: configure
 
 # Main job: the pipeline as far as it is built. Capture: six spoon-lift demonstrations recorded
 # by the simulated rig (raw device logs + ground truth), imported into synchronised
-# demonstrations with contacts, and the real DexMV recording imported. World model: describe
+# demonstrations with contacts, and the real DexMV recording imported. Learning: the spoon-lift
+# strategy graph (segments, frames, constraints in four region types), relaxed for the
+# bimanual Allegro robot (workspace comparison per finger), summarised and drawn (DOT; SVG when
+# graphviz is installed). World model: describe
 # the default robot and the bundled scene, solve a collision-free bimanual pre-grasp with
 # multi-frame IK (both palms above the bottle and the spoon), and check the result for
 # collisions and clearances. Outputs and reports land in $(WORK)/.
@@ -32,6 +35,9 @@ demo: build
 	$(DEXPBD) import datasets/demos/dexmv_relocate_mustard -o $(WORK)/dexmv \
 	  --report $(WORK)/import_dexmv_report.json
 	$(DEXPBD) rawlog export $(WORK)/demos/spoon-lift_000.json -o $(WORK)/spoon-lift_000.rawlog
+	$(DEXPBD) learn $(WORK)/demos -o $(WORK)/strategy.json --report $(WORK)/learn_report.json
+	$(DEXPBD) relax $(WORK)/strategy.json -o $(WORK)/relaxed.json --report $(WORK)/relax_report.json
+	$(DEXPBD) show $(WORK)/relaxed.json --dot $(WORK)/relaxed.dot --report $(WORK)/show_report.json
 	$(DEXPBD) info datasets/robots/bimanual_lwr4_allegro.json --report $(WORK)/robot_info.json
 	$(DEXPBD) info datasets/scenes/table_three_objects.json --report $(WORK)/scene_info.json
 	$(DEXPBD) ik datasets/scenes/table_three_objects.json \
@@ -48,6 +54,8 @@ bench: build
 	$(BUILD)/bench/kinematics_bench --benchmark_repetitions=1
 	$(BUILD)/bench/collision_bench --benchmark_repetitions=1
 	$(BUILD)/bench/import_bench --benchmark_repetitions=1
+	$(BUILD)/bench/constraints_bench --benchmark_repetitions=1
+	$(BUILD)/bench/learn_bench --benchmark_repetitions=1
 
 test-asan: deps
 	cmake -S . -B $(ASAN_BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DDEXPBD_SANITIZE=ON \
@@ -57,7 +65,7 @@ test-asan: deps
 	  ctest --output-on-failure -j $(JOBS)
 
 format:
-	find core capture apps tests bench -name '*.cpp' -o -name '*.hpp' | xargs clang-format -i
+	find core capture segmentation constraints apps tests bench -name '*.cpp' -o -name '*.hpp' | xargs clang-format -i
 
 clean:
 	rm -rf $(BUILD) $(ASAN_BUILD)

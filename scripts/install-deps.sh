@@ -15,6 +15,8 @@ PACKAGES=(
   libbenchmark-dev         # bench/
   libssl-dev               # SHA-256 of source files (provenance)
   libmrpt-dev              # MRPT rawlog export/import of demonstrations
+  graphviz                 # dexpbd show --dot renders the strategy graph to SVG
+  python3 python3-jsonschema  # tests check written graphs against docs/*.schema.json
 )
 
 missing=()

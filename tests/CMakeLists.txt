@@ -8,6 +8,7 @@ function(dexpbd_test path)
   target_compile_definitions(${name} PRIVATE
     DEXPBD_DATASETS_DIR="${DEXPBD_DATASETS_DIR}"
     DEXPBD_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
+    DEXPBD_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     DEXPBD_BINARY="$<TARGET_FILE:dexpbd>")
   dexpbd_warnings(${name})
   add_dependencies(${name} dexpbd)  # tests that run the command need it built

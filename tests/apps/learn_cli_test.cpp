@@ -147,6 +147,12 @@ TEST_F(LearnCli, RelaxComparesWorkspacesEnlargesHandConstraintsAndDropsTheLittle
       EXPECT_NE(c["type"], "configuration");
     }
   }
+  // Both files follow the published schema (docs/strategy_graph.schema.json).
+  const CommandRun schema = dexpbd::test::run_command(
+      "python3 " DEXPBD_SOURCE_DIR "/tests/tools/check_schema.py " DEXPBD_SOURCE_DIR
+      "/docs/strategy_graph.schema.json " +
+      (dir_ / "strategy.json").string() + " " + relaxed.string());
+  EXPECT_EQ(schema.exit_code, 0) << schema.output;
   // Margins given on the command line replace the comparison.
   const CommandRun given =
       run("relax " + (dir_ / "strategy.json").string() + " -o " + (dir_ / "given.json").string() +
