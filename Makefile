@@ -55,6 +55,7 @@ bench: build
 	$(BUILD)/bench/collision_bench --benchmark_repetitions=1
 	$(BUILD)/bench/import_bench --benchmark_repetitions=1
 	$(BUILD)/bench/constraints_bench --benchmark_repetitions=1
+	$(BUILD)/bench/evaluation_bench --benchmark_repetitions=1
 	$(BUILD)/bench/learn_bench --benchmark_repetitions=1
 
 test-asan: deps
