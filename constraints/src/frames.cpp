@@ -136,7 +136,17 @@ capture::FrameTrack FrameEvaluator::track(const FrameRef& f) const {
       throw InputError(where, "no hand, object or table named '" + model + "'");
     }
     const std::string name = sub.empty() ? link : sub;
-    const auto fr = h->second.find(name);
+    auto fr = h->second.find(name);
+    if (fr == h->second.end() && sub.empty()) {
+      // A keypoint recording (DexMV) measures fingertip and wrist poses, not links: the distal
+      // phalanx moves rigidly with its fingertip frame, the palm with the wrist.
+      const auto distal = link.rfind("_distal");
+      if (distal != std::string::npos && distal + 7 == link.size()) {
+        fr = h->second.find(link.substr(0, distal) + "_tip");
+      } else if (link == "palm") {
+        fr = h->second.find("wrist");
+      }
+    }
     if (fr == h->second.end()) {
       throw InputError(where, "hand '" + hand + "' has no frame '" + name + "'");
     }
@@ -196,11 +206,14 @@ std::vector<std::string> constrained_hand_frames(const capture::HandTrack& hand)
 
 std::vector<SegmentContact> segment_contacts(const std::vector<FrameEvaluator>& demos,
                                              const SegmentSamples& segment,
-                                             const ContactFrameOptions& options) {
+                                             const ContactFrameOptions& options,
+                                             std::set<std::string>* without_frames) {
   DEXPBD_DEMAND(segment.begin.size() == demos.size() && segment.end.size() == demos.size(),
                 "one sample range per demonstration");
   struct Accumulator {
     int samples = 0;
+    int located = 0;  // samples where both contact frames are known
+    bool frameless = false;
     Eigen::Vector3d p_A = Eigen::Vector3d::Zero();  // closest point on a, in a's frame (sum)
     Eigen::Vector3d p_B = Eigen::Vector3d::Zero();  // closest point on b, in b's frame (sum)
   };
@@ -219,12 +232,20 @@ std::vector<SegmentContact> segment_contacts(const std::vector<FrameEvaluator>& 
       FrameRef a{FrameRef::Kind::kContact, it->a, it->b, Eigen::Isometry3d::Identity(), false};
       FrameRef b{FrameRef::Kind::kContact, it->b, it->a, Eigen::Isometry3d::Identity(), false};
       Eigen::Isometry3d X_WA, X_WB;
-      if (!e.pose_in_segment(a, begin, it->sample, X_WA) ||
-          !e.pose_in_segment(b, begin, it->sample, X_WB)) {
-        continue;  // a model's pose is not known at this sample
-      }
       Accumulator& acc = pairs[{it->a, it->b}];
       ++acc.samples;
+      bool known = false;
+      try {
+        known = e.pose_in_segment(a, begin, it->sample, X_WA) &&
+                e.pose_in_segment(b, begin, it->sample, X_WB);
+      } catch (const InputError&) {
+        // A hand link without a frame (keypoint recordings measure fingertips and the wrist
+        // only): the contact counts, but gets no contact frames.
+        acc.frameless = true;
+        continue;
+      }
+      if (!known) continue;  // a model's pose is not known at this sample
+      ++acc.located;
       acc.p_A += X_WA.inverse() * it->p_WA;
       acc.p_B += X_WB.inverse() * it->p_WB;
     }
@@ -238,10 +259,14 @@ std::vector<SegmentContact> segment_contacts(const std::vector<FrameEvaluator>& 
     c.a = ab.first;
     c.b = ab.second;
     c.fraction = fraction;
+    c.has_frames = !acc.frameless && acc.located > 0;
+    if (!c.has_frames && without_frames != nullptr) without_frames->insert(c.a + "<>" + c.b);
     c.a_b = FrameRef{FrameRef::Kind::kContact, c.a, c.b, Eigen::Isometry3d::Identity(), false};
-    c.a_b.X_MF.translation() = acc.p_A / acc.samples;
     c.b_a = FrameRef{FrameRef::Kind::kContact, c.b, c.a, Eigen::Isometry3d::Identity(), false};
-    c.b_a.X_MF.translation() = acc.p_B / acc.samples;
+    if (c.has_frames) {
+      c.a_b.X_MF.translation() = acc.p_A / acc.located;
+      c.b_a.X_MF.translation() = acc.p_B / acc.located;
+    }
     out.push_back(std::move(c));
   }
   return out;

@@ -208,15 +208,19 @@ LearnResult learn_strategy(const std::vector<capture::Demonstration>& all_demos,
     SegmentLearnReport& rep = result.segments[si];
     rep.index = i + 1;
     std::vector<FrameRef> frames = base_frames;
+    std::set<std::string> without_frames;
     for (const SegmentContact& c :
-         segment_contacts(evaluators, segments[si], options.segment.contacts)) {
+         segment_contacts(evaluators, segments[si], options.segment.contacts, &without_frames)) {
       if (involves_dropped_hand(c.a) || involves_dropped_hand(c.b)) continue;
       held[si].push_back(c);
-      frames.push_back(c.a_b);
-      frames.push_back(c.b_a);
+      if (c.has_frames) {
+        frames.push_back(c.a_b);
+        frames.push_back(c.b_a);
+      }
       rep.contacts.push_back(c.a + "<>" + c.b);
       rep.contact_fractions.push_back(c.fraction);
     }
+    rep.contacts_without_frames.assign(without_frames.begin(), without_frames.end());
     std::vector<FrameRef> extended = frames;
     if (options.start_frames) {
       for (const FrameRef& f : frames) {
@@ -401,6 +405,7 @@ core::Json to_json(const LearnResult& r) {
                         {"frames", s.frames},
                         {"extended_frames", s.extended.size()},
                         {"held_contacts", contacts},
+                        {"contacts_without_frames", s.contacts_without_frames},
                         {"node_constraints", s.node_constraints},
                         {"arc_constraints", s.arc_constraints},
                         {"pairs_without_samples", s.pairs_without_samples},

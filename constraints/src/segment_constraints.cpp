@@ -51,7 +51,13 @@ SegmentConstraints generate_segment_constraints(const std::vector<FrameEvaluator
       for (const capture::ContactSample& s : demos[d].demonstration().contacts) {
         if (s.sample < begin || s.sample >= end || s.a != c.a || s.b != c.b) continue;
         Eigen::Isometry3d X_WB;
-        if (!demos[d].pose_in_segment(b_frame, segment.begin[d], s.sample, X_WB)) continue;
+        bool known = false;
+        try {
+          known = demos[d].pose_in_segment(b_frame, segment.begin[d], s.sample, X_WB);
+        } catch (const InputError&) {
+          known = false;  // b is a keypoint hand's link without a frame: no normal in its frame
+        }
+        if (!known) continue;
         normals.push_back(X_WB.linear().transpose() * s.nhat_BA_W);
       }
     }

@@ -10,6 +10,7 @@
 #include <set>
 
 #include "../test_util.hpp"
+#include "dexpbd/capture/dexmv.hpp"
 #include "dexpbd/capture/import.hpp"
 #include "dexpbd/capture/synth.hpp"
 #include "dexpbd/constraints/learn.hpp"
@@ -187,6 +188,35 @@ TEST(Learn, IsDeterministicAndIndependentOfThreads) {
   const LearnResult three = learn_strategy(l.demos, objects, lo);
   EXPECT_EQ(to_json(one.graph), to_json(three.graph));
   EXPECT_GT(one.graph.num_constraints(), 1000u);
+}
+
+TEST(Learn, KeypointRecordingUsesFingertipFramesForDistalContacts) {
+  // The real DexMV recording: a keypoint hand (fingertip and wrist poses, no joint angles).
+  capture::DexmvImportOptions options;
+  options.objects_root = kDatasets / "objects";
+  const capture::Demonstration demo =
+      capture::import_dexmv(kDatasets / "demos/dexmv_relocate_mustard", options);
+  core::ObjectLibrary objects(kDatasets / "objects");
+  FrameEvaluator e(demo, objects);
+  // A distal phalanx of a keypoint hand moves with its measured fingertip frame.
+  const capture::FrameTrack distal =
+      e.track(FrameRef{FrameRef::Kind::kContact, "right.index_distal", "mustard_bottle",
+                       Eigen::Isometry3d::Identity(), false});
+  const capture::FrameTrack tip = e.track(
+      FrameRef{FrameRef::Kind::kHand, "right", "index_tip", Eigen::Isometry3d::Identity(), false});
+  ASSERT_EQ(distal.X_WF.size(), tip.X_WF.size());
+  EXPECT_TRUE(distal.X_WF[60].isApprox(tip.X_WF[60])) << distal.X_WF[60].matrix() << "\n"
+                                                      << tip.X_WF[60].matrix();
+  LearnOptions lo;
+  lo.regions = {RegionType::kBox};
+  const LearnResult r = learn_strategy({demo}, objects, lo);
+  EXPECT_GE(r.graph.arcs.size(), 1u);
+  EXPECT_GT(r.graph.num_constraints(), 100u);
+  int configuration = 0;
+  for (const TaskConstraint* c : r.graph.all_constraints()) {
+    configuration += c->type() == ConstraintType::kConfiguration;
+  }
+  EXPECT_EQ(configuration, 0);  // no joint angles recorded
 }
 
 TEST(StrategyGraphFile, RoundTripIsLossless) {

@@ -6,6 +6,7 @@
 
 #include <Eigen/Geometry>
 #include <map>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -89,6 +90,9 @@ struct SegmentContact {
   double fraction = 0.0;  ///< of the segment's samples (all demonstrations) in contact
   FrameRef a_b;           ///< a<>b
   FrameRef b_a;           ///< b<>a
+  /// False when a model of the contact has no frame (a keypoint hand's link): a_b and b_a are
+  /// then not usable.
+  bool has_frames = true;
 };
 
 /// A segment of each demonstration: [begin, end) sample indices, one range per demonstration.
@@ -99,9 +103,12 @@ struct SegmentSamples {
 /// The contacts of a segment across demonstrations (ContactSample pairs counted per sample; a
 /// pair (a, b) and (b, a) is the same contact, kept in the order the importer wrote it). Contact
 /// frame origins: the mean over all contact samples of the closest point on a (resp. b), in a's
-/// (resp. b's) frame. Sorted by (a, b).
+/// (resp. b's) frame. Sorted by (a, b). A contact of a hand link that has no frame (keypoint
+/// recordings measure only fingertips and the wrist; distal phalanges and the palm use those)
+/// gets no contact frames; it is named in `without_frames` when given.
 std::vector<SegmentContact> segment_contacts(const std::vector<FrameEvaluator>& demos,
                                              const SegmentSamples& segment,
-                                             const ContactFrameOptions& options = {});
+                                             const ContactFrameOptions& options = {},
+                                             std::set<std::string>* without_frames = nullptr);
 
 }  // namespace dexpbd::constraints

@@ -59,6 +59,8 @@ struct SegmentLearnReport {
   std::vector<std::string> extended;
   std::vector<std::string> contacts;  ///< held contacts "a<>b" with their fractions in report
   std::vector<double> contact_fractions;
+  /// Contacts of hand links without a frame (keypoint recordings): no contact frames.
+  std::vector<std::string> contacts_without_frames;
   int node_constraints = 0;
   int arc_constraints = 0;
   int pairs_without_samples = 0;
