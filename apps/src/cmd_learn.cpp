@@ -28,6 +28,7 @@ struct LearnArgs {
   bool no_start_frames = false;
   bool no_world_frame = false;
   bool keep_rigid_pairs = false;
+  bool no_hull_reduction = false;
   double contact_fraction = 0.95;
   double min_segment_s = -1.0;
   int threads = 0;
@@ -82,6 +83,7 @@ int run_learn(const LearnArgs& args) {
   options.start_frames = !args.no_start_frames;
   options.world_frame = !args.no_world_frame;
   options.skip_rigid_pairs = !args.keep_rigid_pairs;
+  options.hull_reduction = !args.no_hull_reduction;
   if (!(args.contact_fraction > 0.0 && args.contact_fraction <= 1.0)) {
     throw InputError("--contact-fraction", "expected a fraction in (0, 1]");
   }
@@ -164,6 +166,9 @@ void register_learn(CLI::App& app, CommandBody& slot) {
                 "Leave the world frame out of the extended frame set");
   cmd->add_flag("--keep-rigid-pairs", args->keep_rigid_pairs,
                 "Also constrain frame pairs fixed on one rigid body (constant transforms)");
+  cmd->add_flag("--no-hull-reduction", args->no_hull_reduction,
+                "Fit regions to all samples rather than their convex hull's vertices (same "
+                "containment, slower)");
   cmd->add_option("--contact-fraction", args->contact_fraction,
                   "A contact makes contact frames when held in this fraction of a segment")
       ->capture_default_str();

@@ -10,6 +10,7 @@
 #include <set>
 #include <thread>
 
+#include "dexpbd/core/collision.hpp"
 #include "dexpbd/core/error.hpp"
 
 namespace dexpbd::constraints {
@@ -261,16 +262,22 @@ LearnResult learn_strategy(const std::vector<capture::Demonstration>& all_demos,
     for (std::size_t j = next++; j < jobs.size(); j = next++) {
       try {
         const PairJob& job = jobs[j];
-        const std::vector<Eigen::Vector3d> points =
+        std::vector<Eigen::Vector3d> points =
             pose_samples(evaluators, segments[job.segment], job.a, job.b, job.quantity,
                          job.node ? SampleSelection::kEndSamples : SampleSelection::kWholeSegment);
+        const int sample_count = static_cast<int>(points.size());
+        if (options.hull_reduction && points.size() > 64) {
+          // A convex region contains the points iff it contains their hull's vertices.
+          core::TriangleMesh hull = core::convex_hull(points);
+          if (!hull.vertices.empty()) points = std::move(hull.vertices);
+        }
         for (RegionType type : points.empty() ? std::vector<RegionType>{} : options.regions) {
           PoseConstraint c;
           c.quantity = job.quantity;
           c.a = job.a;
           c.b = job.b;
           c.region = fit_region(type, points, options.fit);
-          c.samples = static_cast<int>(points.size());
+          c.samples = sample_count;
           fitted[j].push_back(std::move(c));
         }
       } catch (...) {
@@ -386,6 +393,7 @@ LearnResult learn_strategy(const std::vector<capture::Demonstration>& all_demos,
                       {"start_frames", options.start_frames},
                       {"world_frame", options.world_frame},
                       {"skip_rigid_pairs", options.skip_rigid_pairs},
+                      {"hull_reduction", options.hull_reduction},
                       {"contact_min_fraction", options.segment.contacts.min_fraction},
                       {"node_window_s", options.node_window_s},
                       {"node_contact_fraction", options.node_contact_fraction},

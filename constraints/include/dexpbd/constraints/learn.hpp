@@ -36,6 +36,11 @@ struct LearnOptions {
   /// fingertip and a contact frame on its distal link, any two static frames): their relative
   /// transform is constant by construction and carries no information about the task.
   bool skip_rigid_pairs = true;
+  /// Fit regions to the convex hull's vertices of a segment's samples (more than 64 points) instead
+  /// of all samples: every region type is convex, so it contains the samples exactly when it
+  /// contains the hull's vertices; the fits are 3-6x faster. Only the fits' starting guesses
+  /// (principal axes) see the difference.
+  bool hull_reduction = true;
   /// Hands whose frames take part (empty: every hand of the demonstrations).
   std::vector<std::string> hands;
   /// Node names after "start" (empty: "subgoal_1", ...); when given, one per segment.
