@@ -15,6 +15,7 @@ PACKAGES=(
   libbenchmark-dev         # bench/
   libssl-dev               # SHA-256 of source files (provenance)
   libmrpt-dev              # MRPT rawlog export/import of demonstrations
+  libompl-dev              # planning: state spaces, nearest neighbours, the RRTConnect baseline
   graphviz                 # dexpbd show --dot renders the strategy graph to SVG
   python3 python3-jsonschema  # tests check written graphs against docs/*.schema.json
 )
