@@ -52,6 +52,7 @@ add_subdirectory(core)
 add_subdirectory(capture)
 add_subdirectory(segmentation)
 add_subdirectory(constraints)
+add_subdirectory(planning)
 add_subdirectory(apps)
 
 if(DEXPBD_BUILD_TESTS)
