@@ -32,6 +32,9 @@ find_package(Threads REQUIRED)
 find_package(OpenSSL REQUIRED)  # SHA-256 checksums for provenance
 # Demonstrations as MRPT rawlogs (capture/src/rawlog.cpp); imported targets mrpt::<component>.
 find_package(MRPT 2.5 REQUIRED COMPONENTS obs io serialization poses)
+# OMPL 1.5 (Debian 12): state spaces, nearest neighbours, validity checking, the baseline
+# planners. Its config sets OMPL_INCLUDE_DIRS / OMPL_LIBRARIES (no imported target).
+find_package(ompl 1.5 REQUIRED)
 
 # Warnings for our own targets only (dependency headers are included as SYSTEM).
 function(dexpbd_warnings target)

@@ -1,7 +1,9 @@
 add_library(dexpbd_planning STATIC
   src/projection.cpp
+  src/cbirrt.cpp
 )
 add_library(dexpbd::planning ALIAS dexpbd_planning)
 target_include_directories(dexpbd_planning PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(dexpbd_planning PUBLIC dexpbd::core dexpbd::constraints)
+target_include_directories(dexpbd_planning SYSTEM PUBLIC ${OMPL_INCLUDE_DIRS})
+target_link_libraries(dexpbd_planning PUBLIC dexpbd::core dexpbd::constraints ${OMPL_LIBRARIES})
 dexpbd_warnings(dexpbd_planning)
