@@ -1,6 +1,8 @@
 add_library(dexpbd_planning STATIC
   src/projection.cpp
   src/cbirrt.cpp
+  src/goal_sampling.cpp
+  src/ompl_baseline.cpp
 )
 add_library(dexpbd::planning ALIAS dexpbd_planning)
 target_include_directories(dexpbd_planning PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
