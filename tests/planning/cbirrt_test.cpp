@@ -19,6 +19,7 @@
 #include "dexpbd/core/robot_loader.hpp"
 #include "dexpbd/core/scene.hpp"
 #include "dexpbd/core/se3.hpp"
+#include "table_world.hpp"
 
 namespace dexpbd::planning {
 namespace {
@@ -67,19 +68,7 @@ class Cbirrt : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     auto f = std::make_unique<Fixture>();
-    f->scene = core::load_scene(kDatasets / "scenes/table_three_objects.json");
-    f->robot = core::load_robot(f->scene.resolve(f->scene.robot->model));
-    f->collision = std::make_shared<const core::CollisionModel>(f->robot);
-    constraints::ConstraintEvaluatorOptions options;
-    options.collision = f->collision;
-    f->evaluator = std::make_unique<constraints::ConstraintEvaluator>(
-        f->robot, core::load_hand_map(kDatasets / "robots/bimanual_lwr4_allegro_hand_map.json"),
-        std::map<std::string, std::shared_ptr<const core::ObjectModel>>{}, options);
-    f->world = core::build_collision_world(f->scene, kDatasets / "objects");
-    f->X_WB = f->scene.robot->X_WB;
-    f->q_start = f->robot->neutral_configuration();
-    for (const auto& [joint, value] : f->scene.robot->configuration)
-      f->q_start[f->robot->dof_index(joint)] = value;
+    test::load_table_world(*f, f->world);
     f->arm = f->robot->dof_groups().at("right_arm");
     f->arm_hand = f->arm;
     for (const int d : f->robot->dof_groups().at("right_hand")) f->arm_hand.push_back(d);

@@ -19,6 +19,7 @@
 #include "dexpbd/core/robot_loader.hpp"
 #include "dexpbd/core/scene.hpp"
 #include "dexpbd/core/se3.hpp"
+#include "table_world.hpp"
 
 namespace dexpbd::planning {
 namespace {
@@ -82,19 +83,7 @@ class OmplBaseline : public ::testing::Test {
   static void SetUpTestSuite() {
     ompl::msg::setLogLevel(ompl::msg::LOG_WARN);
     auto s = std::make_unique<Scene>();
-    s->scene = core::load_scene(kDatasets / "scenes/table_three_objects.json");
-    s->robot = core::load_robot(s->scene.resolve(s->scene.robot->model));
-    s->collision = std::make_shared<const core::CollisionModel>(s->robot);
-    constraints::ConstraintEvaluatorOptions eo;
-    eo.collision = s->collision;
-    s->evaluator = std::make_unique<constraints::ConstraintEvaluator>(
-        s->robot, core::load_hand_map(kDatasets / "robots/bimanual_lwr4_allegro_hand_map.json"),
-        std::map<std::string, std::shared_ptr<const core::ObjectModel>>{}, eo);
-    s->table = core::build_collision_world(s->scene, kDatasets / "objects");
-    s->X_WB = s->scene.robot->X_WB;
-    s->q_start = s->robot->neutral_configuration();
-    for (const auto& [joint, value] : s->scene.robot->configuration)
-      s->q_start[s->robot->dof_index(joint)] = value;
+    test::load_table_world(*s, s->table);
     s->arm = s->robot->dof_groups().at("right_arm");
     s->arm_hand = s->arm;
     for (const int d : s->robot->dof_groups().at("right_hand")) s->arm_hand.push_back(d);
