@@ -3,6 +3,7 @@ add_library(dexpbd_planning STATIC
   src/cbirrt.cpp
   src/goal_sampling.cpp
   src/ompl_baseline.cpp
+  src/contact_projection.cpp
 )
 add_library(dexpbd::planning ALIAS dexpbd_planning)
 target_include_directories(dexpbd_planning PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
