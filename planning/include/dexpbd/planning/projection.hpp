@@ -35,7 +35,7 @@ using ProjectionConstraint =
 
 struct ProjectionOptions {
   enum class Method { kRandomizedGradientDescent, kNewton };
-  /// Newton: 3-25x faster than RGD at a similar success rate on the measured problems
+  /// Newton: 2.8-42x faster than RGD at equal or better success on every measured problem
   /// (docs/projection.md).
   Method method = Method::kNewton;
   /// A constraint counts as satisfied at distance <= tolerance [m or rad, the constraint's].
