@@ -57,6 +57,7 @@ bench: build
 	$(BUILD)/bench/constraints_bench --benchmark_repetitions=1
 	$(BUILD)/bench/evaluation_bench --benchmark_repetitions=1
 	$(BUILD)/bench/learn_bench --benchmark_repetitions=1
+	$(BUILD)/bench/projection_bench --benchmark_repetitions=1
 
 test-asan: deps
 	cmake -S . -B $(ASAN_BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DDEXPBD_SANITIZE=ON \

@@ -4,6 +4,9 @@ add_library(dexpbd_planning STATIC
   src/goal_sampling.cpp
   src/ompl_baseline.cpp
   src/contact_projection.cpp
+  src/state_collision.cpp
+  src/strategy_planner.cpp
+  src/plan_file.cpp
 )
 add_library(dexpbd::planning ALIAS dexpbd_planning)
 target_include_directories(dexpbd_planning PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

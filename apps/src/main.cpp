@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   dexpbd::app::register_learn(app, body);
   dexpbd::app::register_show(app, body);
   dexpbd::app::register_relax(app, body);
+  dexpbd::app::register_plan(app, body);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

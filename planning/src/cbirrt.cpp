@@ -20,6 +20,7 @@
 #include <utility>
 
 #include "dexpbd/core/error.hpp"
+#include "state_collision.hpp"
 
 namespace dexpbd::planning {
 namespace {
@@ -35,32 +36,19 @@ class ValidityChecker : public ob::StateValidityChecker {
                   const std::vector<int>& dofs)
       : ob::StateValidityChecker(si), problem_(problem), dofs_(dofs), q_(problem.start.q) {
     if (problem.collision_model != nullptr) {
-      data_ =
-          std::make_unique<core::CollisionData>(*problem.collision_model, *problem.collision_world);
-      data_->kinematics.X_WRoot = problem.start.X_WRoot;
-      for (const auto& [name, attachment] : problem.start.attached) {
-        const int body = *problem.collision_world->find_body(name);
-        held_.push_back({body, attachment.link, attachment.X_LO});
-        set_link_body_allowed(*problem.collision_model, *data_, attachment.link, body, true);
-        for (const int link : problem.attached_touch_links)
-          set_link_body_allowed(*problem.collision_model, *data_, link, body, true);
-      }
+      collision_ = std::make_unique<internal::StateCollision>(
+          *problem.collision_model, *problem.collision_world, problem.start,
+          problem.attached_touch_links, problem.allowed_contacts, problem.collision_options);
     }
   }
 
   bool isValid(const ob::State* state) const override {
     ++checks_;
     if (!si_->satisfiesBounds(state)) return false;
-    if (!data_) return true;
+    if (!collision_) return true;
     const auto* values = state->as<ob::RealVectorStateSpace::StateType>()->values;
     for (std::size_t i = 0; i < dofs_.size(); ++i) q_[dofs_[i]] = values[i];
-    core::update_poses(*problem_.collision_model, *data_, q_);
-    for (const Held& h : held_) {
-      core::set_body_pose(*problem_.collision_world, *data_, h.body,
-                          data_->kinematics.X_WL[h.link] * h.X_LO);
-    }
-    return !core::in_collision(*problem_.collision_model, *problem_.collision_world, *data_,
-                               problem_.collision_options);
+    return collision_->free(q_);
   }
 
   int checks() const { return checks_; }
@@ -69,22 +57,16 @@ class ValidityChecker : public ob::StateValidityChecker {
   bool motion_free(const Eigen::VectorXd& q0, const Eigen::VectorXd& q1,
                    const core::MotionCheckOptions& options) const {
     ++checks_;
-    return core::check_motion(*problem_.collision_model, *problem_.collision_world, *data_, q0, q1,
-                              options)
+    return core::check_motion(*problem_.collision_model, *problem_.collision_world,
+                              collision_->data(), q0, q1, options)
                .status == core::MotionStatus::kFree;
   }
 
  private:
-  struct Held {
-    int body = -1;
-    int link = -1;
-    Eigen::Isometry3d X_LO = Eigen::Isometry3d::Identity();
-  };
   const CbirrtProblem& problem_;
   const std::vector<int>& dofs_;
-  std::vector<Held> held_;
   mutable Eigen::VectorXd q_;
-  mutable std::unique_ptr<core::CollisionData> data_;
+  mutable std::unique_ptr<internal::StateCollision> collision_;
   mutable int checks_ = 0;
 };
 
@@ -465,20 +447,9 @@ void validate(const CbirrtProblem& problem, const CbirrtOptions& options) {
   if (problem.collision_model != nullptr && problem.collision_model->kinematics().num_dofs() != n)
     throw InputError(kWhere, "collision_model describes another robot (dof count differs)");
   if (problem.collision_world != nullptr) {
-    const int links = robot.num_links();
-    for (const auto& [name, attachment] : problem.start.attached) {
-      if (!problem.collision_world->find_body(name))
-        throw InputError(kWhere, "attached object '" + name +
-                                     "' is not a body of collision_world (add it to the world)");
-      if (attachment.link < 0 || attachment.link >= links)
-        throw InputError(kWhere, "attached object '" + name + "': link " +
-                                     std::to_string(attachment.link) + " out of range");
-    }
-    for (const int link : problem.attached_touch_links) {
-      if (link < 0 || link >= links)
-        throw InputError(kWhere,
-                         "attached_touch_links: link " + std::to_string(link) + " out of range");
-    }
+    internal::validate_state_collision(kWhere, *problem.collision_model, *problem.collision_world,
+                                       problem.start, problem.attached_touch_links,
+                                       problem.allowed_contacts);
   }
   if (options.motion_check == CbirrtOptions::MotionCheck::kContinuous) {
     if (problem.collision_model == nullptr)

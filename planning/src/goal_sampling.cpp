@@ -10,6 +10,7 @@
 
 #include "dexpbd/core/error.hpp"
 #include "dexpbd/core/kinematics.hpp"
+#include "state_collision.hpp"
 
 namespace dexpbd::planning {
 namespace {
@@ -100,11 +101,19 @@ void validate(const GoalSamplingProblem& problem, const GoalSamplingOptions& opt
     if (seen[d]) throw InputError(kWhere, "problem.dofs: dof " + std::to_string(d) + " repeated");
     seen[d] = 1;
   }
+  if (!(options.random_radius >= 0.0)) {
+    throw InputError(kWhere, "options.random_radius must be >= 0");
+  }
   if (problem.goal_constraints.empty()) {
     throw InputError(kWhere, "problem.goal_constraints is empty: give at least one");
   }
   if ((problem.collision_model == nullptr) != (problem.collision_world == nullptr)) {
     throw InputError(kWhere, "give both collision_model and collision_world, or neither");
+  }
+  if (problem.collision_world != nullptr) {
+    internal::validate_state_collision(kWhere, *problem.collision_model, *problem.collision_world,
+                                       problem.start, problem.attached_touch_links,
+                                       problem.allowed_contacts);
   }
   if (options.num_goals <= 0) throw InputError(kWhere, "options.num_goals must be > 0");
   if (options.max_attempts <= 0) throw InputError(kWhere, "options.max_attempts must be > 0");
@@ -155,11 +164,11 @@ GoalSamplingResult sample_goals(const GoalSamplingProblem& problem,
   core::IkSolver ik(robot);
   core::IkOptions ik_options = options.ik;
   ik_options.dofs = dofs;
-  std::unique_ptr<core::CollisionData> collision;
+  std::unique_ptr<internal::StateCollision> collision;
   if (problem.collision_model != nullptr) {
-    collision =
-        std::make_unique<core::CollisionData>(*problem.collision_model, *problem.collision_world);
-    collision->kinematics.X_WRoot = start.X_WRoot;
+    collision = std::make_unique<internal::StateCollision>(
+        *problem.collision_model, *problem.collision_world, start, problem.attached_touch_links,
+        problem.allowed_contacts, problem.collision_options);
   }
 
   std::mt19937_64 rng(options.seed);
@@ -169,7 +178,13 @@ GoalSamplingResult sample_goals(const GoalSamplingProblem& problem,
     const bool from_start = options.first_attempt_from_start && result.attempts == 0;
     ++result.attempts;
     Eigen::VectorXd q = start.q;
-    if (!from_start) robot.randomize_dofs(q, dofs, rng);
+    if (!from_start && options.random_radius > 0.0) {
+      std::uniform_real_distribution<double> u(-options.random_radius, options.random_radius);
+      for (const int d : dofs) q[d] += u(rng);
+      robot.clamp_to_limits(q);
+    } else if (!from_start) {
+      robot.randomize_dofs(q, dofs, rng);
+    }
 
     if (!groups.empty()) {
       // Targets inside the regions, sampled at the start state (b's pose, a's other part).
@@ -202,11 +217,7 @@ GoalSamplingResult sample_goals(const GoalSamplingProblem& problem,
     if (!projected.success) continue;
     ++result.projection_succeeded;
     if (!robot.within_limits(projected.q)) continue;
-    if (collision != nullptr &&
-        core::in_collision(*problem.collision_model, *problem.collision_world, *collision,
-                           projected.q, problem.collision_options)) {
-      continue;
-    }
+    if (collision != nullptr && !collision->free(projected.q)) continue;
     ++result.collision_free;
     const bool duplicate =
         std::any_of(result.goals.begin(), result.goals.end(), [&](const Eigen::VectorXd& g) {

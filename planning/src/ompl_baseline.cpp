@@ -21,6 +21,7 @@
 #include <utility>
 
 #include "dexpbd/core/error.hpp"
+#include "state_collision.hpp"
 
 namespace dexpbd::planning {
 namespace {
@@ -184,16 +185,9 @@ class Validity : public ob::StateValidityChecker {
         constrained_(constrained),
         q_(problem.start.q) {
     if (problem.collision_model == nullptr) return;
-    data_ =
-        std::make_unique<core::CollisionData>(*problem.collision_model, *problem.collision_world);
-    data_->kinematics.X_WRoot = problem.start.X_WRoot;
-    for (const auto& [name, attachment] : problem.start.attached) {
-      const int body = *problem.collision_world->find_body(name);
-      held_.emplace_back(body, attachment);
-      core::set_link_body_allowed(*problem.collision_model, *data_, attachment.link, body, true);
-      for (const int link : problem.attached_touch_links)
-        core::set_link_body_allowed(*problem.collision_model, *data_, link, body, true);
-    }
+    collision_ = std::make_unique<internal::StateCollision>(
+        *problem.collision_model, *problem.collision_world, problem.start,
+        problem.attached_touch_links, problem.allowed_contacts, problem.collision_options);
   }
 
   bool isValid(const ob::State* state) const override {
@@ -204,16 +198,7 @@ class Validity : public ob::StateValidityChecker {
   }
 
   // Limits are checked by the caller (satisfiesBounds); collision of a full configuration.
-  bool collision_free(const Eigen::VectorXd& q) const {
-    if (!data_) return true;
-    core::update_poses(*problem_.collision_model, *data_, q);
-    for (const auto& [body, attachment] : held_) {
-      core::set_body_pose(*problem_.collision_world, *data_, body,
-                          data_->kinematics.X_WL[attachment.link] * attachment.X_LO);
-    }
-    return !core::in_collision(*problem_.collision_model, *problem_.collision_world, *data_,
-                               problem_.collision_options);
-  }
+  bool collision_free(const Eigen::VectorXd& q) const { return !collision_ || collision_->free(q); }
 
   int checks() const { return checks_; }
 
@@ -221,9 +206,8 @@ class Validity : public ob::StateValidityChecker {
   const CbirrtProblem& problem_;
   const DofMap& map_;
   bool constrained_;
-  std::vector<std::pair<int, constraints::Attachment>> held_;
   mutable Eigen::VectorXd q_;
-  mutable std::unique_ptr<core::CollisionData> data_;
+  mutable std::unique_ptr<internal::StateCollision> collision_;
   mutable int checks_ = 0;
 };
 
@@ -278,17 +262,9 @@ void validate(const CbirrtProblem& problem, const OmplBaselineOptions& options) 
   if (problem.collision_model != nullptr && problem.collision_model->kinematics().num_dofs() != n)
     throw InputError(kWhere, "collision_model is for another robot (dof count differs)");
   if (problem.collision_world != nullptr) {
-    for (const auto& [name, attachment] : problem.start.attached) {
-      if (!problem.collision_world->find_body(name))
-        throw InputError(kWhere, "attached object '" + name + "' is not a collision_world body");
-      if (attachment.link < 0 || attachment.link >= robot.num_links())
-        throw InputError(kWhere, "attached object '" + name + "': link out of range");
-    }
-    for (const int link : problem.attached_touch_links) {
-      if (link < 0 || link >= robot.num_links())
-        throw InputError(kWhere,
-                         "attached_touch_links: link " + std::to_string(link) + " out of range");
-    }
+    internal::validate_state_collision(kWhere, *problem.collision_model, *problem.collision_world,
+                                       problem.start, problem.attached_touch_links,
+                                       problem.allowed_contacts);
   }
   const std::size_t planned = problem.dofs.empty() ? n : problem.dofs.size();
   if (!problem.path_constraints.empty() && planned < 2)

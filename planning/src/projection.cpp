@@ -19,6 +19,21 @@ std::string constraint_id(const ProjectionConstraint& c) {
   return std::visit([](const auto* p) { return p->id(); }, c);
 }
 
+bool same_frame(const constraints::ResolvedFrame& x, const constraints::ResolvedFrame& y) {
+  return x.kind == y.kind && x.link == y.link && x.object == y.object && x.key == y.key &&
+         x.X_LF.matrix() == y.X_LF.matrix();
+}
+
+// Index of `f` in `frames`, appended when new.
+int unique_frame(std::vector<constraints::ResolvedFrame>& frames,
+                 const constraints::ResolvedFrame& f) {
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    if (same_frame(frames[i], f)) return static_cast<int>(i);
+  }
+  frames.push_back(f);
+  return static_cast<int>(frames.size()) - 1;
+}
+
 void require(bool ok, const std::string& what) {
   if (!ok) throw InputError("ProjectionOptions", what);
 }
@@ -43,8 +58,11 @@ Projector::Projector(const constraints::ConstraintEvaluator& evaluator,
             std::get_if<const constraints::PoseConstraint*>(&constraints_[k])) {
       // Resolving here reports an unmapped frame once, at construction, not mid-projection.
       resolved_.emplace_back(evaluator_.resolve((*pose)->a), evaluator_.resolve((*pose)->b));
+      frame_of_.emplace_back(unique_frame(frames_, resolved_.back().first),
+                             unique_frame(frames_, resolved_.back().second));
     } else {
       resolved_.emplace_back();
+      frame_of_.emplace_back(-1, -1);
     }
   }
   const auto& o = options_;
@@ -79,7 +97,9 @@ Projector::Projector(const constraints::ConstraintEvaluator& evaluator,
   gradient_.setZero(m, n);
   rows_J_.setZero(3 * m, n);
   J_.setZero(3 * m, n);
-  JJt_.setZero(3 * m, 3 * m);
+  // J J^T is only formed when the rows are at most the moving dofs (newton_step).
+  JJt_.setZero(n, n);
+  JtJ_.setZero(n, n);
   e_.setZero(3 * m);
   y_.setZero(3 * m);
   step_.setZero(n);
@@ -91,6 +111,55 @@ Projector::Projector(const constraints::ConstraintEvaluator& evaluator,
   q_try_.setZero(n);
   active_.reserve(n);
   group_.reserve(constraints_.size());
+  X_WF_.resize(frames_.size());
+  J_WF_.assign(frames_.size(), core::Matrix6X::Zero(6, n));
+  pose_epoch_.assign(frames_.size(), -1);
+  jacobian_epoch_.assign(frames_.size(), -1);
+}
+
+const Eigen::Isometry3d& Projector::cached_pose(int f, const constraints::WorldState& state,
+                                                constraints::EvaluationData& data,
+                                                bool jacobian) const {
+  const auto k = static_cast<std::size_t>(f);
+  if (jacobian && jacobian_epoch_[k] != epoch_) {
+    X_WF_[k] = evaluator_.frame_pose(frames_[k], state, data, &J_WF_[k]);
+    pose_epoch_[k] = jacobian_epoch_[k] = epoch_;
+  } else if (pose_epoch_[k] != epoch_) {
+    X_WF_[k] = evaluator_.frame_pose(frames_[k], state, data);
+    pose_epoch_[k] = epoch_;
+  }
+  return X_WF_[k];
+}
+
+double Projector::pose_distance(int i, const constraints::WorldState& state,
+                                constraints::EvaluationData& data,
+                                Eigen::RowVectorXd* gradient) const {
+  // The evaluator's formulas (ConstraintEvaluator::evaluate(PoseConstraint)), on cached frames.
+  const constraints::PoseConstraint& c =
+      *std::get<const constraints::PoseConstraint*>(constraints_[static_cast<std::size_t>(i)]);
+  const auto [fa, fb] = frame_of_[static_cast<std::size_t>(i)];
+  const bool jac = gradient != nullptr;
+  const Eigen::Isometry3d& X_WA = cached_pose(fa, state, data, jac);
+  const Eigen::Isometry3d& X_WB = cached_pose(fb, state, data, jac);
+  const Eigen::Vector3d value = constraints::pose_quantity(c.quantity, X_WA, X_WB);
+  Eigen::Vector3d g;
+  const double d = c.region.signed_distance(value, &g);
+  if (!jac) return d;
+  const core::Matrix6X& J_a = J_WF_[static_cast<std::size_t>(fa)];
+  const core::Matrix6X& J_b = J_WF_[static_cast<std::size_t>(fb)];
+  const Eigen::Matrix3d R_BW = X_WB.linear().transpose();
+  Eigen::Vector3d w;
+  if (c.quantity == constraints::PoseQuantity::kPosition) {
+    // g . R_BW (J_vA - J_vB + [p_WA - p_WB]x J_wB) = u . (J_vA - J_vB) + (d x u) . J_wB
+    w = R_BW.transpose() * g;
+    const Eigen::Vector3d dp = X_WA.translation() - X_WB.translation();
+    *gradient = w.transpose() * (J_a.topRows<3>() - J_b.topRows<3>()) +
+                dp.cross(w).transpose() * J_b.bottomRows<3>();
+  } else {
+    w = (constraints::so3_left_jacobian_inverse(value) * R_BW).transpose() * g;
+    *gradient = w.transpose() * (J_a.bottomRows<3>() - J_b.bottomRows<3>());
+  }
+  return d;
 }
 
 void Projector::reset_statistics() {
@@ -101,23 +170,43 @@ std::vector<double> Projector::distances(const constraints::WorldState& state,
                                          constraints::EvaluationData& data) const {
   std::vector<double> d;
   d.reserve(constraints_.size());
-  for (const auto& c : constraints_) {
-    d.push_back(std::visit(
-        [&](const auto* p) { return evaluator_.evaluate(*p, state, data, false).distance; }, c));
+  invalidate_frames();
+  for (std::size_t i = 0; i < constraints_.size(); ++i) {
+    if (frame_of_[i].first >= 0) {
+      d.push_back(pose_distance(static_cast<int>(i), state, data, nullptr));
+      continue;
+    }
+    d.push_back(evaluator_
+                    .evaluate(*std::get<const constraints::ContactConstraint*>(constraints_[i]),
+                              state, data, false)
+                    .distance);
   }
+  invalidate_frames();  // the cache now holds `state`, not state_
   return d;
 }
 
 double Projector::evaluate(constraints::EvaluationData& data, bool with_gradient) {
   double violation = 0.0;
+  if (cache_q_.size() != state_.q.size() || cache_q_ != state_.q) {
+    invalidate_frames();
+    cache_q_ = state_.q;
+  }
   for (const int i : group_) {
-    std::visit(
-        [&](const auto* p) {
-          const auto ev = evaluator_.evaluate(*p, state_, data, with_gradient);
-          distance_[static_cast<Eigen::Index>(i)] = ev.distance;
-          if (with_gradient) gradient_.row(static_cast<Eigen::Index>(i)) = ev.gradient.transpose();
-        },
-        constraints_[i]);
+    const auto k = static_cast<Eigen::Index>(i);
+    if (frame_of_[static_cast<std::size_t>(i)].first >= 0) {
+      if (with_gradient) {
+        distance_[k] = pose_distance(i, state_, data, &gradient_row_);
+        gradient_.row(k) = gradient_row_;
+      } else {
+        distance_[k] = pose_distance(i, state_, data, nullptr);
+      }
+    } else {
+      const auto ev = evaluator_.evaluate(*std::get<const constraints::ContactConstraint*>(
+                                              constraints_[static_cast<std::size_t>(i)]),
+                                          state_, data, with_gradient);
+      distance_[k] = ev.distance;
+      if (with_gradient) gradient_.row(k) = ev.gradient.transpose();
+    }
     const double d = std::max(0.0, distance_[static_cast<Eigen::Index>(i)]);
     violation += d * d;
   }
@@ -157,6 +246,8 @@ ProjectionResult Projector::project(const constraints::WorldState& start,
                 "start.q has " << start.q.size() << " entries, the robot " << n << " dofs");
   state_ = start;
   enforce_limits(state_.q);
+  invalidate_frames();  // a new state (objects, start frames) even at an equal q
+  cache_q_ = state_.q;
 
   // Constraints are split into independent groups (no moving dof in common), each projected on
   // its own: an unreachable constraint then cannot slow down or block an unrelated one, and
@@ -276,8 +367,11 @@ int Projector::newton_rows(constraints::EvaluationData& data) {
     // Jacobian. A scalar distance row would only fix the radial part of the error; the tangential
     // motion of the minimum-norm step then makes convergence linear on point-like regions.
     const constraints::PoseConstraint& c = **pose;
-    const Eigen::Isometry3d X_WA = evaluator_.frame_pose(resolved_[i].first, state_, data, &J_a_);
-    const Eigen::Isometry3d X_WB = evaluator_.frame_pose(resolved_[i].second, state_, data, &J_b_);
+    const auto [fa, fb] = frame_of_[static_cast<std::size_t>(i)];
+    const Eigen::Isometry3d X_WA = cached_pose(fa, state_, data, true);
+    const Eigen::Isometry3d X_WB = cached_pose(fb, state_, data, true);
+    J_a_ = J_WF_[static_cast<std::size_t>(fa)];
+    J_b_ = J_WF_[static_cast<std::size_t>(fb)];
     const Eigen::Vector3d value = constraints::pose_quantity(c.quantity, X_WA, X_WB);
     e_.segment<3>(m) = value - c.region.project(value);
     const Eigen::Matrix3d R_BW = X_WB.linear().transpose();
@@ -305,11 +399,22 @@ void Projector::newton_step(int m, double lambda) {
     const int k = static_cast<int>(cols_.size());
     auto J = J_.topLeftCorner(m, k);
     for (int c = 0; c < k; ++c) J.col(c) = rows_J_.col(cols_[c]).head(m);
-    auto JJt = JJt_.topLeftCorner(m, m);
-    JJt.noalias() = J * J.transpose();
-    JJt.diagonal().array() += lambda * lambda;
-    y_.head(m) = JJt.ldlt().solve(e_.head(m));
-    step_.head(k).noalias() = -J.transpose() * y_.head(m);
+    if (m <= k) {
+      // J^T (J J^T + lambda^2 I)^-1 e: the m x m system (few violated constraints).
+      auto JJt = JJt_.topLeftCorner(m, m);
+      JJt.noalias() = J * J.transpose();
+      JJt.diagonal().array() += lambda * lambda;
+      y_.head(m) = JJt.ldlt().solve(e_.head(m));
+      step_.head(k).noalias() = -J.transpose() * y_.head(m);
+    } else {
+      // The same step as (J^T J + lambda^2 I)^-1 J^T e: the k x k system, when more
+      // constraints are violated than dofs move (learned graphs: thousands of rows).
+      auto JtJ = JtJ_.topLeftCorner(k, k);
+      JtJ.noalias() = J.transpose() * J;
+      JtJ.diagonal().array() += lambda * lambda;
+      y_.head(k).noalias() = J.transpose() * e_.head(m);
+      step_.head(k) = -JtJ.ldlt().solve(y_.head(k));
+    }
     dq_.setZero();
     kept_.clear();
     for (int c = 0; c < k; ++c) {

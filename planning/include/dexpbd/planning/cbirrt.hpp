@@ -17,6 +17,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "dexpbd/constraints/evaluation.hpp"
@@ -45,14 +46,18 @@ struct CbirrtProblem {
   std::vector<int> dofs;
   /// Collision geometry of the evaluator's robot and the static world (table, objects,
   /// obstacles). Both null: no collision checking (limits only). Free objects are obstacles at
-  /// their CollisionWorld pose. Held objects: every start.attached entry names a body of the
-  /// collision world, which then moves with its link (X_WO = X_WL X_LO) and is not checked
-  /// against that link nor the links in attached_touch_links (e.g. the fingers holding it).
-  /// The held body is checked against the robot only, not against other world bodies.
+  /// start.X_WO (by body name; bodies not listed there keep their CollisionWorld pose). Held
+  /// objects: every start.attached entry names a body of the collision world, which then moves with
+  /// its link (X_WO = X_WL X_LO) and is not checked against that link nor the links in
+  /// attached_touch_links (e.g. the fingers holding it). The held body is checked against the robot
+  /// only, not against other world bodies.
   const core::CollisionModel* collision_model = nullptr;
   const core::CollisionWorld* collision_world = nullptr;
   core::CollisionOptions collision_options;  ///< self / world / padding
   std::vector<int> attached_touch_links;     ///< robot link indices
+  /// (robot link, world body name) pairs not checked for collision, e.g. the finger pushing a
+  /// free object during the arc (physics, not the planner, decides how the object moves).
+  std::vector<std::pair<int, std::string>> allowed_contacts;
 };
 
 struct CbirrtOptions {

@@ -17,6 +17,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "dexpbd/constraints/evaluation.hpp"
@@ -38,10 +39,14 @@ struct GoalSamplingProblem {
   constraints::WorldState start;
   /// Dofs the goals may differ in (indices into q, unique); empty = all dofs.
   std::vector<int> dofs;
-  /// Robot collision geometry and static world. Both null: limits only.
+  /// Robot collision geometry and static world. Both null: limits only. As in CbirrtProblem:
+  /// free objects at start.X_WO, held objects (start.attached) posed at their link and allowed
+  /// to touch it and attached_touch_links, allowed_contacts not checked.
   const core::CollisionModel* collision_model = nullptr;
   const core::CollisionWorld* collision_world = nullptr;
   core::CollisionOptions collision_options;
+  std::vector<int> attached_touch_links;
+  std::vector<std::pair<int, std::string>> allowed_contacts;
 };
 
 struct GoalSamplingOptions {
@@ -53,6 +58,10 @@ struct GoalSamplingOptions {
   bool use_ik_seeding = true;
   /// The first attempt starts IK (or the projection) from start.q instead of a random draw.
   bool first_attempt_from_start = true;
+  /// Random draws: 0 = each planned dof uniform over its joint range; > 0 = uniform within
+  /// +-random_radius of start.q (clamped to the limits) [rad or m], which keeps goals near the
+  /// start (the planner then has less to connect).
+  double random_radius = 0.0;
   /// IK settings. `dofs` is overwritten by the planned dofs and `seed` by a draw from the
   /// sampler's generator (per attempt). The IK solution is projected even when IK did not
   /// converge (it is only a seed; the region is larger than the sampled target).

@@ -133,8 +133,27 @@ class Projector {
   void newton(constraints::EvaluationData& data, ProjectionResult& result);
   void rgd(constraints::EvaluationData& data, std::mt19937_64& rng, ProjectionResult& result);
 
+  // Pose constraint i at `state`: distance, and (gradient != nullptr) its gradient row, from
+  // the frame cache (learned graphs: thousands of constraints on a few dozen frames).
+  double pose_distance(int i, const constraints::WorldState& state,
+                       constraints::EvaluationData& data, Eigen::RowVectorXd* gradient) const;
+  // World pose (and Jacobian when asked) of unique frame f at the cache's configuration.
+  const Eigen::Isometry3d& cached_pose(int f, const constraints::WorldState& state,
+                                       constraints::EvaluationData& data, bool jacobian) const;
+  void invalidate_frames() const { ++epoch_; }
+
   const constraints::ConstraintEvaluator& evaluator_;
   std::vector<ProjectionConstraint> constraints_;
+  // Unique resolved frames of the pose constraints and each constraint's (a, b) indices
+  // (-1 for contacts), with per-configuration caches stamped by epoch_.
+  std::vector<constraints::ResolvedFrame> frames_;
+  std::vector<std::pair<int, int>> frame_of_;
+  mutable std::vector<Eigen::Isometry3d> X_WF_;
+  mutable std::vector<core::Matrix6X> J_WF_;
+  mutable std::vector<long> pose_epoch_, jacobian_epoch_;
+  mutable long epoch_ = 0;
+  Eigen::RowVectorXd gradient_row_;
+  Eigen::VectorXd cache_q_;  // configuration the cache was filled at (evaluate())
   ProjectionOptions options_;
   std::vector<ConstraintStatistics> statistics_;
   std::mt19937_64 rng_;
@@ -147,7 +166,7 @@ class Projector {
   std::vector<int> group_;    // constraints being projected (one independent group)
   std::vector<int> active_;   // dofs the group moves
   std::vector<std::pair<constraints::ResolvedFrame, constraints::ResolvedFrame>> resolved_;
-  Eigen::MatrixXd rows_J_, J_, JJt_;  // Newton rows (all dofs), their active columns, J J^T
+  Eigen::MatrixXd rows_J_, J_, JJt_, JtJ_;  // Newton rows (all dofs), active columns, J J^T, J^T J
   core::Matrix6X J_a_, J_b_;
   Eigen::VectorXd e_, y_, step_, dq_, q_try_;
   std::vector<int> cols_, kept_;

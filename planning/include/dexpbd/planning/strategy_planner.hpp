@@ -1,0 +1,207 @@
+// Planning a whole strategy graph (seed paper section 8): the robot executes the learned graph
+// arc after arc. For arc k (node f -> node t) the arc's constraints define the search space and
+// node t's constraints the goal set:
+//   1. the world state at the arc's start: the configuration reached so far, the free objects'
+//      poses, the held objects (attached to a hand's palm link) and the start frames (every
+//      "start:" frame the constraints use, posed at the arc's start);
+//   2. the constraints split into planned ones (at least one frame moves with the robot: a
+//      robot frame or a held object) and object constraints (neither does: a pushed spoon's
+//      pose relative to the table, forces). Object constraints need physics (issue 6): they
+//      are listed in the plan and not planned;
+//   3. goal sampling on node t's planned constraints plus arc k's (the goal ends the arc) and
+//      arc k+1's without start frames (the goal starts the next arc), then contact projection
+//      for the goal's contacts with the object, then CBiRRT from the arc's start to the goals;
+//   4. when an arc fails, new goals are drawn (goal rounds); when those fail too, the planner
+//      backtracks to the previous arc and draws another goal for it.
+// Objects: an object is held during an arc when, in that arc, one hand has at least two
+// contact constraints with it, one of them a thumb link, and the object has no contact with the
+// table or another object; it is attached to the hand's palm link at the pose it has at the
+// arc's start. A free object the robot touches during an arc (pushed) moves, at the target
+// node, by the displacement the demonstrations show: the centre of the box regions of the
+// node's position/orientation constraints of the object relative to its own start frame
+// (a kinematic prediction; physics validates it in simulation).
+// The robot's configuration given by the scene usually violates the first arc's constraints (a
+// robot does not start where the human hand did): an unconstrained approach motion to a
+// configuration projected onto them comes first.
+// Algorithm, options, plan file and measured results: docs/strategy_planning.md.
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "dexpbd/constraints/evaluation.hpp"
+#include "dexpbd/constraints/strategy_graph.hpp"
+#include "dexpbd/core/collision.hpp"
+#include "dexpbd/core/json_io.hpp"
+#include "dexpbd/core/object.hpp"
+#include "dexpbd/core/scene.hpp"
+#include "dexpbd/planning/cbirrt.hpp"
+#include "dexpbd/planning/goal_sampling.hpp"
+
+namespace dexpbd::planning {
+
+/// The world a graph is planned in: the robot, its evaluator (with the graph's hand map and the
+/// scene's objects), collision model and world. Immutable after construction; shareable by
+/// threads (each plan_strategy call keeps its own data).
+class PlanningWorld {
+ public:
+  /// Loads the robot named by the scene (scene.robot required) and the scene's objects from
+  /// `objects`. The graph must be relaxed for a robot (embodiment kind "robot" with a hand
+  /// map) and every graph object must be a scene instance of the same object id. InputError
+  /// naming the graph/scene otherwise.
+  PlanningWorld(const constraints::StrategyGraph& graph, const core::Scene& scene,
+                core::ObjectLibrary& objects);
+
+  const core::Scene& scene() const { return scene_; }
+  const core::KinematicModel& robot() const { return *robot_; }
+  std::shared_ptr<const core::KinematicModel> robot_ptr() const { return robot_; }
+  const constraints::ConstraintEvaluator& evaluator() const { return *evaluator_; }
+  const core::CollisionModel& collision_model() const { return *collision_; }
+  const core::CollisionWorld& collision_world() const { return world_; }
+  /// The scene's start configuration (neutral + the scene's named joint values).
+  const Eigen::VectorXd& q_start() const { return q_start_; }
+
+ private:
+  core::Scene scene_;
+  std::shared_ptr<const core::KinematicModel> robot_;
+  std::shared_ptr<const core::CollisionModel> collision_;
+  std::unique_ptr<constraints::ConstraintEvaluator> evaluator_;
+  core::CollisionWorld world_;
+  Eigen::VectorXd q_start_;
+};
+
+struct StrategyPlanningOptions {
+  /// Constraint ids taking part (the generalisation's bit vector); nullopt = all. Ids not in
+  /// the graph are an InputError.
+  std::optional<std::set<int>> active_constraints;
+  /// Arcs to plan: first_arc .. last_arc (inclusive; -1 = the last arc). Planning a later
+  /// sub-range starts at the scene as given (e.g. the grasp arcs of a spoon already tipped).
+  int first_arc = 0;
+  int last_arc = -1;
+  /// Goals sampled per goal round and goal rounds per arc (each with fresh samples).
+  int goals_per_round = 3;
+  int goal_rounds = 3;
+  /// Backtracks to an earlier arc over the whole run.
+  int max_backtracks = 4;
+  /// Whole-run wall-clock limit [s]; the tree search of one arc gets at most arc_time_limit.
+  double time_limit = 60.0;
+  double arc_time_limit = 5.0;
+  /// Contact projection of sampled goals (planning/contact_projection.hpp).
+  bool contact_projection = true;
+  /// Predict pushed objects' poses at the target node from the node's constraints.
+  bool predict_object_motion = true;
+  /// The planner's components; their seeds are overwritten by draws from `seed`. Goal
+  /// sampling draws near the arc's start by default (random_radius 0.5 rad).
+  GoalSamplingOptions goal_sampling = [] {
+    GoalSamplingOptions o;
+    o.random_radius = 0.5;
+    return o;
+  }();
+  CbirrtOptions cbirrt;
+  /// Approach motion (unconstrained, collision-free) from the scene's configuration.
+  ProjectionOptions approach_projection;
+  std::uint64_t seed = 1;
+};
+
+/// An object held by the robot during a plan segment.
+struct HeldObject {
+  std::string object;  ///< instance name
+  std::string hand;    ///< human hand name of the graph ("left"/"right")
+  int link = -1;       ///< robot link index (the hand's palm link)
+  std::string link_name;
+  Eigen::Isometry3d X_LO = Eigen::Isometry3d::Identity();
+};
+
+/// One planned motion: the approach or one arc of the graph.
+struct PlanSegment {
+  std::string kind;  ///< "approach" or "arc"
+  int arc = -1;      ///< arc index (kind "arc")
+  int from = -1, to = -1;
+  /// Joint-space waypoints (full robot configurations, first = the segment's start).
+  std::vector<Eigen::VectorXd> waypoints;
+  std::vector<HeldObject> held;
+  /// Free objects' poses during the segment, and after it (the target node's prediction).
+  std::map<std::string, Eigen::Isometry3d> X_WO;
+  std::map<std::string, Eigen::Isometry3d> X_WO_after;
+  /// Start frames of the segment's constraints (FrameRef::moving().id() -> pose).
+  std::map<std::string, Eigen::Isometry3d> X_WF_start;
+  /// (robot link name, object) pairs not checked for collision: links the arc's contact
+  /// constraints put on a free object (pushing it).
+  std::vector<std::pair<std::string, std::string>> allowed_contacts;
+  /// Constraint ids planned along the path (arc) and at its last waypoint (target node; the
+  /// arc's path constraints and the next arc's start-independent ones count there too).
+  std::vector<int> path_constraints;
+  std::vector<int> goal_constraints;
+  /// Constraint ids of the arc and target node not planned: object and force constraints.
+  std::vector<int> object_constraints;
+  /// Largest planned-constraint distance at each waypoint (path constraints; the last waypoint
+  /// also the goal constraints) as the planner's evaluator computed it [m or rad].
+  std::vector<double> max_distance;
+  double planning_time = 0.0;  ///< [s] goal sampling + tree search + shortcut, all attempts
+  int attempts = 0;            ///< goal rounds used (including those before a backtrack)
+};
+
+/// Per task constraint: projection attempts and failures over the whole run (goal sampling,
+/// contact projection excluded, tree extension), keyed by constraint id.
+struct ConstraintPlanningStatistics {
+  int id = 0;
+  std::string name;
+  int attempts = 0;
+  int failures = 0;
+  double failure_rate() const { return attempts > 0 ? double(failures) / attempts : 0.0; }
+};
+
+struct SubgoalResult {
+  int node = 0;
+  std::string name;
+  bool reached = false;
+};
+
+struct StrategyPlan {
+  bool success = false;  ///< every planned arc reached its target node
+  std::string message;   ///< why planning stopped (arc, stage, most violated constraint)
+  std::vector<std::string> dof_names;
+  std::vector<PlanSegment> segments;    ///< approach (when needed), then one per arc, in order
+  std::vector<SubgoalResult> subgoals;  ///< target nodes of the planned arcs, in order
+  int subgoals_reached = 0;
+  double planning_time = 0.0;  ///< [s] wall clock, whole run
+  int backtracks = 0;
+  std::vector<ConstraintPlanningStatistics> statistics;  ///< constraints that took part, by id
+  std::uint64_t seed = 1;
+};
+
+/// Plans the graph's arcs in `world`. Throws InputError for an unrelaxed graph, invalid
+/// options (arc range, non-positive budgets, unknown active ids) or a graph/scene mismatch;
+/// everything else (no goal, no path, time limit) ends in the result.
+StrategyPlan plan_strategy(const constraints::StrategyGraph& graph, const PlanningWorld& world,
+                           const StrategyPlanningOptions& options = {});
+
+/// Independent check of a plan: re-evaluates, with a fresh evaluator workspace, every planned
+/// constraint at every waypoint (path constraints, and goal constraints at each segment's last
+/// waypoint) and collision (robot self, robot-world, held objects posed), without the
+/// planner's code paths. `tolerance` on the constraint distances.
+struct PlanCheck {
+  bool ok = true;
+  int waypoints = 0;
+  int constraint_evaluations = 0;
+  double max_distance = 0.0;          ///< over all planned constraints and waypoints
+  int collisions = 0;                 ///< waypoints in collision
+  std::vector<std::string> problems;  ///< first problems found (segment, waypoint, what)
+};
+PlanCheck check_plan(const StrategyPlan& plan, const constraints::StrategyGraph& graph,
+                     const PlanningWorld& world, double tolerance = 1e-3);
+
+/// Plan file (docs/strategy_planning.md#plan-file): format "dexpbd.plan", schema version 1.
+core::Json to_json(const StrategyPlan& plan);
+StrategyPlan strategy_plan_from_json(const core::Json& j, const std::string& where);
+void save_plan(const StrategyPlan& plan, const std::filesystem::path& path);  // atomic
+StrategyPlan load_plan(const std::filesystem::path& path);
+
+}  // namespace dexpbd::planning

@@ -1,0 +1,850 @@
+#include "dexpbd/planning/strategy_planner.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <random>
+#include <sstream>
+#include <variant>
+
+#include "dexpbd/core/error.hpp"
+#include "dexpbd/core/robot_loader.hpp"
+#include "dexpbd/core/se3.hpp"
+#include "dexpbd/planning/contact_projection.hpp"
+#include "state_collision.hpp"
+
+namespace dexpbd::planning {
+namespace {
+
+using constraints::ContactConstraint;
+using constraints::FrameRef;
+using constraints::PoseConstraint;
+using constraints::ResolvedFrame;
+using constraints::StrategyGraph;
+using constraints::TaskConstraint;
+using constraints::WorldState;
+using Clock = std::chrono::steady_clock;
+
+constexpr char kWhere[] = "plan_strategy";
+
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+// "right.index_distal" -> ("right", "index_distal") when the prefix is one of the graph's hands.
+std::optional<std::pair<std::string, std::string>> hand_link_model(const StrategyGraph& graph,
+                                                                   const std::string& model) {
+  const auto dot = model.find('.');
+  if (dot == std::string::npos) return std::nullopt;
+  const std::string hand = model.substr(0, dot);
+  for (const constraints::GraphHand& h : graph.hands) {
+    if (h.name == hand) return std::make_pair(hand, model.substr(dot + 1));
+  }
+  return std::nullopt;
+}
+
+const ContactConstraint* as_contact(const TaskConstraint& c) {
+  return std::get_if<ContactConstraint>(&c.value);
+}
+const PoseConstraint* as_pose(const TaskConstraint& c) {
+  return std::get_if<PoseConstraint>(&c.value);
+}
+
+bool uses_start_frame(const TaskConstraint& c) {
+  const PoseConstraint* p = as_pose(c);
+  return p != nullptr && (p->a.start || p->b.start);
+}
+
+// The world state of one arc: objects, held objects, pushed objects, start frames.
+struct ArcWorld {
+  WorldState before;  // at the arc's start (objects as they are during the arc)
+  WorldState after;   // at its end (pushed objects at their predicted poses)
+  std::vector<HeldObject> held;
+  std::set<std::string> pushed;   // free objects the robot touches and moves in this arc
+  std::set<std::string> touched;  // free objects the robot touches (pushed included)
+  std::vector<std::pair<int, std::string>> allowed;  // (link, object) contact pairs
+  std::vector<std::pair<std::string, std::string>> allowed_names;
+  std::vector<int> touch_links;  // links of the hands holding objects
+};
+
+// The constraints of one arc, split for planning.
+struct ArcConstraintSets {
+  std::vector<const TaskConstraint*> path;    // arc constraints planned along the path
+  std::vector<const TaskConstraint*> goal;    // node constraints planned at the goal
+  std::vector<const TaskConstraint*> next;    // next arc's, planned at the goal (no start frames)
+  std::vector<const TaskConstraint*> object;  // not planned (object, force, pushed-object)
+};
+
+std::vector<ProjectionConstraint> projection_constraints(
+    const std::vector<const TaskConstraint*>& cs) {
+  std::vector<ProjectionConstraint> out;
+  out.reserve(cs.size());
+  for (const TaskConstraint* c : cs) {
+    if (const PoseConstraint* p = as_pose(*c)) {
+      out.emplace_back(p);
+    } else if (const ContactConstraint* k = as_contact(*c)) {
+      out.emplace_back(k);
+    }
+  }
+  return out;
+}
+
+class Planner {
+ public:
+  Planner(const StrategyGraph& graph, const PlanningWorld& world,
+          const StrategyPlanningOptions& options)
+      : graph_(graph),
+        world_(world),
+        ev_(world.evaluator()),
+        robot_(world.robot()),
+        options_(options),
+        data_(world.robot()),
+        rng_(options.seed) {
+    last_arc_ = options.last_arc < 0 ? static_cast<int>(graph.arcs.size()) - 1 : options.last_arc;
+    const auto hand_map = graph.embodiment.hand_map;
+    hands_ = *hand_map;
+  }
+
+  StrategyPlan run() {
+    t0_ = Clock::now();
+    plan_.seed = options_.seed;
+    for (int d = 0; d < robot_.num_dofs(); ++d) plan_.dof_names.push_back(robot_.dof_name(d));
+
+    WorldState scene;
+    scene.q = world_.q_start();
+    scene.X_WRoot = world_.scene().robot->X_WB;
+    for (const core::SceneObject& o : world_.scene().objects) scene.X_WO[o.name] = o.X_WO;
+    scene.table = world_.scene().table;
+
+    // Approach: move to a configuration satisfying the first arc's start-independent path
+    // constraints when the scene's configuration does not.
+    std::optional<PlanSegment> approach = plan_approach(scene);
+    if (!plan_.message.empty()) return finish();
+    if (approach) {
+      scene.q = approach->waypoints.back();
+      plan_.segments.push_back(std::move(*approach));
+    }
+
+    const int first = options_.first_arc;
+    const int n = last_arc_ - first + 1;
+    std::vector<ArcAttempt> arcs(n);
+    arcs[0].start = scene;
+    int k = 0;
+    while (k < n) {
+      ArcAttempt& a = arcs[k];
+      const int arc = first + k;
+      if (seconds_since(t0_) > options_.time_limit) {
+        fail_message("time limit " + std::to_string(options_.time_limit) + " s reached in arc " +
+                     std::to_string(arc));
+        break;
+      }
+      if (!a.prepared) prepare(arc, a);
+      if (plan_arc(arc, a)) {
+        if (k + 1 < n) {
+          arcs[k + 1] = ArcAttempt{};
+          arcs[k + 1].start = a.end_state;
+        }
+        ++k;
+        continue;
+      }
+      // Arc failed after all its goal rounds: backtrack to the previous arc's next goal.
+      if (k > 0 && plan_.backtracks < options_.max_backtracks) {
+        ++plan_.backtracks;
+        arcs[k] = ArcAttempt{};
+        --k;
+        continue;
+      }
+      if (plan_.message.empty()) plan_.message = a.message;
+      break;
+    }
+    // Segments and subgoals of the arcs that were planned, in order.
+    for (int i = 0; i < n; ++i) {
+      const int arc = first + i;
+      SubgoalResult s;
+      s.node = graph_.arcs[arc].to;
+      s.name = graph_.nodes[s.node].name;
+      s.reached = i < k;
+      plan_.subgoals.push_back(s);
+      if (s.reached) {
+        arcs[i].segment.attempts = arcs[i].rounds_total;
+        plan_.segments.push_back(arcs[i].segment);
+        ++plan_.subgoals_reached;
+      }
+    }
+    plan_.success = k == n;
+    if (plan_.success) plan_.message = "all " + std::to_string(n) + " arcs planned";
+    return finish();
+  }
+
+ private:
+  struct ArcAttempt {
+    bool prepared = false;
+    WorldState start;
+    ArcWorld world;
+    ArcConstraintSets sets;
+    std::vector<ProjectionConstraint> path, goal;   // projection forms
+    std::vector<const TaskConstraint*> goal_tasks;  // goal's TaskConstraints (goal order)
+    std::vector<Eigen::VectorXd> goals;             // sampled, not yet tried
+    std::vector<int> dofs;                          // planned dofs
+    int rounds = 0;                                 // goal rounds since the last (re)entry
+    int rounds_total = 0;                           // including earlier entries
+    PlanSegment segment;
+    WorldState end_state;
+    std::string message;
+  };
+
+  bool active(const TaskConstraint& c) const {
+    return !options_.active_constraints || options_.active_constraints->count(c.id) > 0;
+  }
+
+  // Whether a frame moves with the robot in a state with these held objects.
+  bool frame_moves(const FrameRef& f, const std::map<std::string, constraints::Attachment>& att,
+                   const std::string& where) const {
+    if (f.start) return false;
+    const ResolvedFrame r = ev_.resolve(f);
+    (void)where;
+    if (r.kind == ResolvedFrame::Kind::kRobot) return true;
+    return r.kind == ResolvedFrame::Kind::kObject && att.count(r.object) > 0;
+  }
+  bool contact_model_moves(const std::string& model,
+                           const std::map<std::string, constraints::Attachment>& att) const {
+    return hand_link_model(graph_, model).has_value() || att.count(model) > 0;
+  }
+  // Objects a constraint involves (by instance name), for the pushed-object rule.
+  std::set<std::string> objects_of(const TaskConstraint& c) const {
+    std::set<std::string> out;
+    const auto add_frame = [&](const FrameRef& f) {
+      if (f.kind == FrameRef::Kind::kObject) out.insert(f.model);
+      if (f.kind == FrameRef::Kind::kContact) {
+        if (!hand_link_model(graph_, f.model) && f.model != "table") out.insert(f.model);
+        if (!hand_link_model(graph_, f.frame) && f.frame != "table") out.insert(f.frame);
+      }
+    };
+    if (const PoseConstraint* p = as_pose(c)) {
+      add_frame(p->a);
+      add_frame(p->b);
+    } else if (const ContactConstraint* k = as_contact(c)) {
+      for (const std::string* m : {&k->a, &k->b}) {
+        if (!hand_link_model(graph_, *m) && *m != "table") out.insert(*m);
+      }
+    }
+    return out;
+  }
+  // Planned in a state with `att` held: a frame (or contact model) moves with the robot.
+  bool planned(const TaskConstraint& c,
+               const std::map<std::string, constraints::Attachment>& att) const {
+    if (const PoseConstraint* p = as_pose(c)) {
+      return frame_moves(p->a, att, "") || frame_moves(p->b, att, "");
+    }
+    if (const ContactConstraint* k = as_contact(c)) {
+      return contact_model_moves(k->a, att) || contact_model_moves(k->b, att);
+    }
+    if (std::holds_alternative<constraints::ConfigurationConstraint>(c.value)) {
+      throw InputError(kWhere, "constraint " + std::to_string(c.id) + " " + c.name() +
+                                   ": configuration constraints bound the human hand; relax the "
+                                   "graph for the robot first (dexpbd relax)");
+    }
+    return false;  // force constraints: physics
+  }
+
+  // Which objects arc `arc` holds, by hand: >= 2 contacts of one hand with the object, one of
+  // them a thumb link, and no contact of the object with the table or another object.
+  std::map<std::string, std::string> held_by(int arc) const {
+    std::map<std::string, std::string> out;
+    const constraints::StrategyArc& a = graph_.arcs[arc];
+    std::map<std::pair<std::string, std::string>, std::pair<int, bool>> counts;
+    std::set<std::string> resting;
+    for (const TaskConstraint& c : a.constraints) {
+      const ContactConstraint* k = as_contact(c);
+      if (k == nullptr) continue;
+      const auto ha = hand_link_model(graph_, k->a), hb = hand_link_model(graph_, k->b);
+      if (ha && !hb) {
+        auto& e = counts[{k->b, ha->first}];
+        ++e.first;
+        e.second = e.second || ha->second.rfind("thumb", 0) == 0;
+      } else if (hb && !ha) {
+        auto& e = counts[{k->a, hb->first}];
+        ++e.first;
+        e.second = e.second || hb->second.rfind("thumb", 0) == 0;
+      } else if (!ha && !hb) {
+        resting.insert(k->a);
+        resting.insert(k->b);
+      }
+    }
+    for (const auto& [key, e] : counts) {
+      const auto& [object, hand] = key;
+      if (object == "table" || resting.count(object)) continue;
+      if (e.first >= 2 && e.second && !out.count(object)) out[object] = hand;
+    }
+    return out;
+  }
+
+  // The predicted pose of a pushed object at `node`: the node's position and orientation
+  // constraints of an object frame relative to its own start frame, at their box centres.
+  std::optional<Eigen::Isometry3d> predict(const std::string& object, int node,
+                                           const WorldState& before) {
+    const PoseConstraint* pos = nullptr;
+    const PoseConstraint* rot = nullptr;
+    for (const TaskConstraint& c : graph_.nodes[node].constraints) {
+      const PoseConstraint* p = as_pose(c);
+      if (p == nullptr || p->a.kind != FrameRef::Kind::kObject || p->a.model != object ||
+          p->a.start || !p->b.start || p->b.kind != FrameRef::Kind::kObject ||
+          p->b.model != object || p->b.frame != p->a.frame)
+        continue;
+      if (p->region.get_if<constraints::BoxRegion>() == nullptr) continue;
+      if (p->quantity == constraints::PoseQuantity::kPosition && pos == nullptr) pos = p;
+      if (p->quantity == constraints::PoseQuantity::kOrientation && rot == nullptr &&
+          (pos == nullptr || pos->a.frame == p->a.frame))
+        rot = p;
+    }
+    if (pos == nullptr || rot == nullptr || pos->a.frame != rot->a.frame) return std::nullopt;
+    const ResolvedFrame f = ev_.resolve(pos->a);  // X_LF = X_OF
+    const Eigen::Isometry3d X_WB = before.X_WO.at(object) * f.X_LF;
+    Eigen::Isometry3d X_BA = Eigen::Isometry3d::Identity();
+    X_BA.translation() = pos->region.get_if<constraints::BoxRegion>()->center();
+    const Eigen::Vector3d r = rot->region.get_if<constraints::BoxRegion>()->center();
+    if (r.norm() > 0.0) X_BA.linear() = Eigen::AngleAxisd(r.norm(), r.normalized()).matrix();
+    return X_WB * X_BA * f.X_LF.inverse();
+  }
+
+  void prepare(int arc, ArcAttempt& a) {
+    a.prepared = true;
+    const constraints::StrategyArc& sa = graph_.arcs[arc];
+    ArcWorld& w = a.world;
+    w.before = a.start;
+    w.before.attached.clear();
+    w.before.X_WF_start.clear();
+    // Objects held in this arc: attached to the hand's palm at their pose at the arc's start.
+    data_.fk_valid = false;
+    for (const auto& [object, hand] : held_by(arc)) {
+      const core::HandCorrespondence* h = hands_.find(hand);
+      const auto palm = h != nullptr ? h->links.find("palm")
+                                     : std::map<std::string, std::string>::const_iterator{};
+      if (h == nullptr || palm == h->links.end()) {
+        throw InputError(
+            kWhere, "hand map: hand '" + hand + "' has no palm link to hold '" + object + "' with");
+      }
+      HeldObject held;
+      held.object = object;
+      held.hand = hand;
+      held.link_name = palm->second;
+      held.link = robot_.link_index(palm->second);
+      core::KinematicData kd(robot_);
+      kd.X_WRoot = w.before.X_WRoot;
+      core::forward_kinematics(robot_, kd, w.before.q);
+      const Eigen::Isometry3d X_WO =
+          w.before.X_WO.count(object) ? w.before.X_WO.at(object) : Eigen::Isometry3d::Identity();
+      held.X_LO = kd.X_WL[held.link].inverse() * X_WO;
+      w.before.attached[object] = constraints::Attachment{held.link, held.X_LO};
+      for (const auto& [human, link] : h->links) w.touch_links.push_back(robot_.link_index(link));
+      w.held.push_back(held);
+    }
+    for (const HeldObject& h : w.held) w.before.X_WO.erase(h.object);
+    // Objects the robot touches in this arc (contacts of hand links with free objects).
+    for (const TaskConstraint& c : sa.constraints) {
+      const ContactConstraint* k = as_contact(c);
+      if (k == nullptr) continue;
+      for (int side = 0; side < 2; ++side) {
+        const std::string& m = side == 0 ? k->a : k->b;
+        const std::string& o = side == 0 ? k->b : k->a;
+        const auto hl = hand_link_model(graph_, m);
+        if (!hl || o == "table" || hand_link_model(graph_, o) || w.before.attached.count(o))
+          continue;
+        w.touched.insert(o);
+        const core::HandCorrespondence* h = hands_.find(hl->first);
+        if (h == nullptr) continue;
+        const auto link = h->links.find(hl->second);
+        if (link == h->links.end()) continue;
+        w.allowed.emplace_back(robot_.link_index(link->second), o);
+        w.allowed_names.emplace_back(link->second, o);
+      }
+    }
+    // Start frames of the arc's and its target node's constraints, posed at the arc's start.
+    const auto add_start = [&](const FrameRef& f) {
+      if (!f.start) return;
+      const FrameRef m = f.moving();
+      const std::string key = m.id();
+      if (w.before.X_WF_start.count(key)) return;
+      w.before.X_WF_start[key] = ev_.frame_pose(ev_.resolve(m), w.before, data_);
+    };
+    for (const auto* list : {&sa.constraints, &graph_.nodes[sa.to].constraints}) {
+      for (const TaskConstraint& c : *list) {
+        if (!active(c)) continue;
+        if (const PoseConstraint* p = as_pose(c)) {
+          add_start(p->a);
+          add_start(p->b);
+        }
+      }
+    }
+    // The state at the goal: pushed objects at their predicted poses.
+    w.after = w.before;
+    if (options_.predict_object_motion) {
+      for (const std::string& o : w.touched) {
+        if (!w.before.X_WO.count(o)) continue;
+        const auto X = predict(o, sa.to, w.before);
+        if (!X) continue;
+        const Eigen::Isometry3d delta = w.before.X_WO.at(o).inverse() * *X;
+        const double moved = delta.translation().norm();
+        const double turned = Eigen::AngleAxisd(delta.linear()).angle();
+        if (moved > 1e-3 || turned > 1e-2) {
+          w.pushed.insert(o);
+          w.after.X_WO[o] = *X;
+        }
+      }
+    }
+    // Constraint sets.
+    const auto relates_pushed = [&](const TaskConstraint& c) {
+      for (const std::string& o : objects_of(c))
+        if (w.pushed.count(o)) return true;
+      return false;
+    };
+    for (const TaskConstraint& c : sa.constraints) {
+      if (!active(c)) continue;
+      if (planned(c, w.before.attached) && !relates_pushed(c)) {
+        a.sets.path.push_back(&c);
+      } else {
+        a.sets.object.push_back(&c);
+      }
+    }
+    for (const TaskConstraint& c : graph_.nodes[sa.to].constraints) {
+      if (!active(c)) continue;
+      if (planned(c, w.before.attached)) {
+        a.sets.goal.push_back(&c);
+      } else {
+        a.sets.object.push_back(&c);
+      }
+    }
+    // The goal starts the next arc: its start-frame-free planned constraints, unless they
+    // concern an object that arc holds but this one does not (q-independent here).
+    if (arc + 1 < static_cast<int>(graph_.arcs.size()) && arc + 1 <= last_arc_) {
+      const auto next_held = held_by(arc + 1);
+      for (const TaskConstraint& c : graph_.arcs[arc + 1].constraints) {
+        if (!active(c) || uses_start_frame(c)) continue;
+        bool newly_held = false;
+        for (const std::string& o : objects_of(c))
+          newly_held = newly_held || (next_held.count(o) && !w.before.attached.count(o));
+        if (newly_held) continue;
+        if (planned(c, w.before.attached)) a.sets.next.push_back(&c);
+      }
+    }
+    a.path = projection_constraints(a.sets.path);
+    {
+      std::vector<const TaskConstraint*> all = a.sets.path;
+      all.insert(all.end(), a.sets.goal.begin(), a.sets.goal.end());
+      all.insert(all.end(), a.sets.next.begin(), a.sets.next.end());
+      a.dofs = dofs_of(all, w.before.attached);
+    }
+    a.goal_tasks = a.sets.goal;
+    for (const TaskConstraint* c : a.sets.path) a.goal_tasks.push_back(c);
+    for (const TaskConstraint* c : a.sets.next) a.goal_tasks.push_back(c);
+    // Pushed-object constraints of the path were left out of the path; the goal includes them.
+    a.goal = projection_constraints(a.goal_tasks);
+
+    PlanSegment& s = a.segment;
+    s.kind = "arc";
+    s.arc = arc;
+    s.from = sa.from;
+    s.to = sa.to;
+    s.held = w.held;
+    s.X_WO = w.before.X_WO;
+    s.X_WO_after = w.after.X_WO;
+    s.X_WF_start = w.before.X_WF_start;
+    s.allowed_contacts = w.allowed_names;
+    for (const TaskConstraint* c : a.sets.path) s.path_constraints.push_back(c->id);
+    for (const TaskConstraint* c : a.sets.goal) s.goal_constraints.push_back(c->id);
+    for (const TaskConstraint* c : a.sets.next) s.goal_constraints.push_back(c->id);
+    for (const TaskConstraint* c : a.sets.object) s.object_constraints.push_back(c->id);
+  }
+
+  // Robot links a constraint moves with (frames on the robot, held objects' links, hand links
+  // of contacts), given the held objects.
+  void links_of(const TaskConstraint& c, const std::map<std::string, constraints::Attachment>& att,
+                std::set<int>& links) const {
+    const auto add = [&](const ResolvedFrame& r) {
+      if (r.kind == ResolvedFrame::Kind::kRobot) links.insert(r.link);
+      if (r.kind == ResolvedFrame::Kind::kObject && att.count(r.object))
+        links.insert(att.at(r.object).link);
+    };
+    if (const PoseConstraint* p = as_pose(c)) {
+      if (!p->a.start) add(ev_.resolve(p->a));
+      if (!p->b.start) add(ev_.resolve(p->b));
+    } else if (const ContactConstraint* k = as_contact(c)) {
+      for (const std::string* m : {&k->a, &k->b}) {
+        if (const auto hl = hand_link_model(graph_, *m)) {
+          const core::HandCorrespondence* h = hands_.find(hl->first);
+          if (h != nullptr) {
+            const auto l = h->links.find(hl->second);
+            if (l != h->links.end()) links.insert(robot_.link_index(l->second));
+          }
+        } else if (att.count(*m)) {
+          links.insert(att.at(*m).link);
+        }
+      }
+    }
+  }
+  // The dofs on the support paths of those links: what the arc plans (the rest stays put).
+  std::vector<int> dofs_of(const std::vector<const TaskConstraint*>& cs,
+                           const std::map<std::string, constraints::Attachment>& att) const {
+    std::set<int> links;
+    for (const TaskConstraint* c : cs) links_of(*c, att, links);
+    for (const auto& [object, a] : att) links.insert(a.link);
+    std::set<int> dofs;
+    for (const int l : links) {
+      for (const int j : robot_.support_joints(l)) {
+        const int d = robot_.joints()[static_cast<std::size_t>(j)].dof;
+        if (d >= 0) dofs.insert(d);
+      }
+    }
+    return {dofs.begin(), dofs.end()};
+  }
+
+  void add_statistics(const std::vector<const TaskConstraint*>& cs,
+                      const std::vector<ConstraintStatistics>& stats) {
+    for (std::size_t i = 0; i < cs.size() && i < stats.size(); ++i) {
+      ConstraintPlanningStatistics& s = statistics_[cs[i]->id];
+      s.id = cs[i]->id;
+      if (s.name.empty()) s.name = cs[i]->name();
+      s.attempts += stats[i].attempts;
+      s.failures += stats[i].failures;
+    }
+  }
+  std::vector<const TaskConstraint*> pose_contact_only(
+      const std::vector<const TaskConstraint*>& cs) const {
+    std::vector<const TaskConstraint*> out;
+    for (const TaskConstraint* c : cs)
+      if (as_pose(*c) || as_contact(*c)) out.push_back(c);
+    return out;
+  }
+
+  double remaining() const { return options_.time_limit - seconds_since(t0_); }
+
+  // Goal rounds and tree searches until the arc is planned or its rounds are used up.
+  bool plan_arc(int arc, ArcAttempt& a) {
+    const auto t_arc = Clock::now();
+    const std::vector<const TaskConstraint*> goal_tasks = pose_contact_only(a.goal_tasks);
+    const std::vector<const TaskConstraint*> path_tasks = pose_contact_only(a.sets.path);
+    while (true) {
+      if (remaining() <= 0.0) {
+        a.message = "time limit reached in arc " + std::to_string(arc);
+        break;
+      }
+      if (a.goals.empty()) {
+        if (a.rounds >= options_.goal_rounds) break;
+        ++a.rounds;
+        ++a.rounds_total;
+        if (a.goal.empty()) {
+          // No goal constraints: the arc's start is its goal (nothing to do).
+          a.goals.push_back(a.world.before.q);
+        } else {
+          sample(a, goal_tasks);
+          if (a.goals.empty()) continue;
+        }
+      }
+      CbirrtProblem p;
+      p.evaluator = &ev_;
+      p.path_constraints = a.path;
+      p.start = a.world.before;
+      p.goals = a.goals;
+      p.collision_model = &world_.collision_model();
+      p.collision_world = &world_.collision_world();
+      p.attached_touch_links = a.world.touch_links;
+      p.allowed_contacts = a.world.allowed;
+      p.dofs = a.dofs;
+      CbirrtOptions o = options_.cbirrt;
+      o.seed = rng_();
+      o.time_limit = std::max(1e-3, std::min(options_.arc_time_limit, remaining()));
+      const CbirrtResult r = plan_cbirrt(p, o);
+      add_statistics(path_tasks, r.projection_statistics);
+      if (r.status != CbirrtStatus::kSolved) {
+        a.message = "arc " + std::to_string(arc) + ": " + r.message;
+        a.goals.clear();
+        continue;
+      }
+      // Solved: keep the other goals for a later backtrack.
+      a.segment.waypoints = r.path;
+      a.goals.erase(a.goals.begin() + r.goal_index);
+      a.segment.planning_time += seconds_since(t_arc);
+      a.end_state = a.world.after;
+      a.end_state.q = r.path.back();
+      // Held objects stay where the hand took them; released ones are free there.
+      core::KinematicData kd(robot_);
+      kd.X_WRoot = a.end_state.X_WRoot;
+      core::forward_kinematics(robot_, kd, a.end_state.q);
+      for (const HeldObject& h : a.world.held) {
+        a.end_state.X_WO[h.object] = kd.X_WL[h.link] * h.X_LO;
+      }
+      a.segment.X_WO_after = a.end_state.X_WO;
+      a.end_state.attached.clear();
+      a.end_state.X_WF_start.clear();
+      record_distances(a);
+      return true;
+    }
+    a.segment.planning_time += seconds_since(t_arc);
+    if (a.message.empty()) a.message = "arc " + std::to_string(arc) + ": no goal found";
+    return false;
+  }
+
+  void sample(ArcAttempt& a, const std::vector<const TaskConstraint*>& goal_tasks) {
+    GoalSamplingProblem g;
+    g.evaluator = &ev_;
+    g.goal_constraints = a.goal;
+    g.start = a.world.after;
+    g.start.q = a.world.before.q;
+    g.collision_model = &world_.collision_model();
+    g.collision_world = &world_.collision_world();
+    g.attached_touch_links = a.world.touch_links;
+    g.allowed_contacts = a.world.allowed;
+    g.dofs = a.dofs;
+    GoalSamplingOptions o = options_.goal_sampling;
+    o.num_goals = options_.goals_per_round;
+    o.seed = rng_();
+    o.first_attempt_from_start = a.rounds == 1;
+    const GoalSamplingResult r = sample_goals(g, o);
+    add_statistics(goal_tasks, r.projection_statistics);
+    a.goals = r.goals;
+    if (!r.success())
+      a.message = "arc " + std::to_string(a.segment.arc) + " goal sampling: " + r.message;
+    // Held objects are rigid in the hand (their contacts hold by construction).
+    if (options_.contact_projection && !a.goals.empty() && a.world.held.empty()) contact_project(a);
+  }
+
+  // Contacts of the goal with objects and the table: remove penetrations, approach along the
+  // sampled force direction, re-check every goal constraint (planning/contact_projection.hpp).
+  void contact_project(ArcAttempt& a) {
+    ContactProjectionProblem cp;
+    cp.evaluator = &ev_;
+    for (const ProjectionConstraint& pc : a.goal) {
+      if (const auto* k = std::get_if<const ContactConstraint*>(&pc)) {
+        if (hand_link_model(graph_, (*k)->a) || hand_link_model(graph_, (*k)->b))
+          cp.contacts.push_back(*k);
+      }
+    }
+    if (cp.contacts.empty()) return;
+    cp.check_constraints = a.goal;
+    cp.collision_model = &world_.collision_model();
+    cp.collision_world = &world_.collision_world();
+    std::vector<Eigen::VectorXd> kept;
+    for (const Eigen::VectorXd& q : a.goals) {
+      cp.start = a.world.after;
+      cp.start.q = q;
+      ContactProjectionOptions o;
+      o.seed = rng_();
+      const ContactProjectionResult r = project_contacts(cp, o);
+      if (r.success) kept.push_back(r.q);
+    }
+    if (kept.empty()) {
+      a.message = "arc " + std::to_string(a.segment.arc) +
+                  ": contact projection failed for every sampled goal";
+    }
+    a.goals = kept;
+  }
+
+  void record_distances(ArcAttempt& a) {
+    Projector path(ev_, a.path);
+    Projector goal(ev_, a.goal);
+    PlanSegment& s = a.segment;
+    s.max_distance.clear();
+    WorldState st = a.world.before;
+    for (std::size_t i = 0; i < s.waypoints.size(); ++i) {
+      st.q = s.waypoints[i];
+      double m = 0.0;
+      for (const double d : path.distances(st, data_)) m = std::max(m, d);
+      if (i + 1 == s.waypoints.size()) {
+        WorldState gs = a.world.after;
+        gs.q = st.q;
+        for (const double d : goal.distances(gs, data_)) m = std::max(m, d);
+      }
+      s.max_distance.push_back(m);
+    }
+  }
+
+  std::optional<PlanSegment> plan_approach(const WorldState& scene) {
+    const int arc = options_.first_arc;
+    const constraints::StrategyArc& sa = graph_.arcs[arc];
+    // Start-independent constraints of the first arc, with its held objects at their scene pose.
+    ArcAttempt probe;
+    probe.start = scene;
+    prepare(arc, probe);
+    std::vector<const TaskConstraint*> cs;
+    for (const TaskConstraint* c : pose_contact_only(probe.sets.path))
+      if (!uses_start_frame(*c)) cs.push_back(c);
+    (void)sa;
+    if (cs.empty()) return std::nullopt;
+    const std::vector<ProjectionConstraint> pcs = projection_constraints(cs);
+    Projector check(ev_, pcs);
+    double worst = 0.0;
+    for (const double d : check.distances(probe.world.before, data_)) worst = std::max(worst, d);
+    ProjectionOptions po = options_.approach_projection;
+    if (worst <= po.tolerance) return std::nullopt;
+    po.dofs = dofs_of(cs, probe.world.before.attached);
+    const auto t_start = Clock::now();
+    po.seed = rng_();
+    if (po.restarts == 0) po.restarts = 20;
+    Projector projector(ev_, pcs, po);
+    internal::StateCollision collision(world_.collision_model(), world_.collision_world(),
+                                       probe.world.before, probe.world.touch_links,
+                                       probe.world.allowed, core::CollisionOptions{});
+    std::vector<Eigen::VectorXd> goals;
+    ProjectionResult best;
+    best.max_distance = std::numeric_limits<double>::infinity();
+    int in_collision = 0;
+    for (int attempt = 0; attempt < options_.goal_rounds * options_.goals_per_round; ++attempt) {
+      if (remaining() <= 0.0) break;
+      WorldState s = probe.world.before;
+      if (attempt > 0) robot_.randomize_dofs(s.q, po.dofs, rng_);
+      const ProjectionResult r = projector.project(s, data_, rng_);
+      if (!r.success && r.max_distance < best.max_distance) best = r;
+      if (!r.success || !robot_.within_limits(r.q)) continue;
+      if (!collision.free(r.q)) {
+        ++in_collision;
+        continue;
+      }
+      goals.push_back(r.q);
+      if (static_cast<int>(goals.size()) >= options_.goals_per_round) break;
+    }
+    add_statistics(cs, projector.statistics());
+    if (goals.empty()) {
+      std::ostringstream m;
+      m << "approach: no collision-free configuration satisfies arc " << arc << "'s " << cs.size()
+        << " start-independent path constraints (" << in_collision << " projections in collision)";
+      if (std::isfinite(best.max_distance)) m << "; closest projection: " << best.message;
+      fail_message(m.str());
+      return std::nullopt;
+    }
+    CbirrtProblem p;
+    p.evaluator = &ev_;
+    p.start = probe.world.before;
+    p.goals = goals;
+    p.collision_model = &world_.collision_model();
+    p.collision_world = &world_.collision_world();
+    p.attached_touch_links = probe.world.touch_links;
+    p.allowed_contacts = probe.world.allowed;
+    p.dofs = dofs_of(cs, probe.world.before.attached);
+    CbirrtOptions o = options_.cbirrt;
+    o.seed = rng_();
+    o.time_limit = std::max(1e-3, std::min(options_.arc_time_limit, remaining()));
+    const CbirrtResult r = plan_cbirrt(p, o);
+    if (r.status != CbirrtStatus::kSolved) {
+      fail_message("approach: " + r.message);
+      return std::nullopt;
+    }
+    PlanSegment s;
+    s.kind = "approach";
+    s.to = sa.from;
+    s.waypoints = r.path;
+    s.X_WO = probe.world.before.X_WO;
+    s.X_WO_after = s.X_WO;
+    s.held = probe.world.held;
+    s.max_distance.assign(s.waypoints.size(), 0.0);
+    s.planning_time = seconds_since(t_start);
+    s.attempts = 1;
+    return s;
+  }
+
+  void fail_message(const std::string& m) {
+    if (plan_.message.empty()) plan_.message = m;
+  }
+
+  StrategyPlan finish() {
+    for (const auto& [id, s] : statistics_) plan_.statistics.push_back(s);
+    plan_.planning_time = seconds_since(t0_);
+    return std::move(plan_);
+  }
+
+  const StrategyGraph& graph_;
+  const PlanningWorld& world_;
+  const constraints::ConstraintEvaluator& ev_;
+  const core::KinematicModel& robot_;
+  StrategyPlanningOptions options_;
+  constraints::EvaluationData data_;
+  std::mt19937_64 rng_;
+  core::HandMap hands_;
+  int last_arc_ = -1;
+  Clock::time_point t0_;
+  StrategyPlan plan_;
+  std::map<int, ConstraintPlanningStatistics> statistics_;
+};
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+
+PlanningWorld::PlanningWorld(const StrategyGraph& graph, const core::Scene& scene,
+                             core::ObjectLibrary& objects)
+    : scene_(scene) {
+  if (graph.embodiment.kind != "robot" || !graph.embodiment.hand_map) {
+    throw InputError("strategy graph",
+                     "the graph is written for the human demonstrator (embodiment '" +
+                         graph.embodiment.kind +
+                         "'): relax it for a robot first (dexpbd relax GRAPH --robot ...)");
+  }
+  if (!scene.robot) throw InputError("scene " + scene.name, "the scene has no robot");
+  robot_ = core::load_robot(scene.resolve(scene.robot->model));
+  if (!graph.embodiment.robot.empty() && graph.embodiment.robot != robot_->name()) {
+    throw InputError("scene " + scene.name, "the scene's robot is '" + robot_->name() +
+                                                "' but the graph was relaxed for '" +
+                                                graph.embodiment.robot + "'");
+  }
+  for (const constraints::GraphObject& o : graph.objects) {
+    const core::SceneObject* so = scene.find_object(o.name);
+    if (so == nullptr) {
+      throw InputError("scene " + scene.name, "the graph's object '" + o.name +
+                                                  "' is not in the scene (objects are matched "
+                                                  "by instance name)");
+    }
+    if (so->object != o.object_id) {
+      throw InputError("scene " + scene.name, "object '" + o.name + "' is '" + so->object +
+                                                  "' in the scene but '" + o.object_id +
+                                                  "' in the graph (map it first: dexpbd map)");
+    }
+  }
+  collision_ = std::make_shared<const core::CollisionModel>(robot_);
+  constraints::ConstraintEvaluatorOptions eo;
+  eo.collision = collision_;
+  evaluator_ = std::make_unique<constraints::ConstraintEvaluator>(
+      constraints::ConstraintEvaluator::from_scene(robot_, *graph.embodiment.hand_map, scene,
+                                                   objects, eo));
+  world_ = core::build_collision_world(scene, objects);
+  q_start_ = robot_->neutral_configuration();
+  for (const auto& [joint, value] : scene.robot->configuration) {
+    const auto dof = robot_->find_dof(joint);
+    if (!dof) {
+      throw InputError("scene " + scene.name,
+                       "robot.configuration: '" + joint + "' is not a joint of " + robot_->name());
+    }
+    q_start_[*dof] = value;
+  }
+}
+
+StrategyPlan plan_strategy(const StrategyGraph& graph, const PlanningWorld& world,
+                           const StrategyPlanningOptions& options) {
+  const int arcs = static_cast<int>(graph.arcs.size());
+  if (arcs == 0) throw InputError(kWhere, "the graph has no arcs");
+  const int last = options.last_arc < 0 ? arcs - 1 : options.last_arc;
+  if (options.first_arc < 0 || options.first_arc >= arcs || last < options.first_arc ||
+      last >= arcs) {
+    throw InputError(kWhere, "arc range " + std::to_string(options.first_arc) + ".." +
+                                 std::to_string(last) + " outside the graph's 0.." +
+                                 std::to_string(arcs - 1));
+  }
+  if (options.goals_per_round <= 0 || options.goal_rounds <= 0 || options.max_backtracks < 0)
+    throw InputError(kWhere, "goals_per_round and goal_rounds must be > 0, max_backtracks >= 0");
+  if (!(options.time_limit > 0.0) || !(options.arc_time_limit > 0.0))
+    throw InputError(kWhere, "time_limit and arc_time_limit must be > 0 [s]");
+  if (options.active_constraints) {
+    std::set<int> ids;
+    for (const TaskConstraint* c : graph.all_constraints()) ids.insert(c->id);
+    for (const int id : *options.active_constraints) {
+      if (!ids.count(id))
+        throw InputError(kWhere, "active constraint id " + std::to_string(id) +
+                                     " is not a constraint of the graph");
+    }
+  }
+  if (graph.embodiment.kind != "robot" || !graph.embodiment.hand_map)
+    throw InputError(kWhere, "the graph is not relaxed for a robot (dexpbd relax)");
+  Planner planner(graph, world, options);
+  return planner.run();
+}
+
+}  // namespace dexpbd::planning
