@@ -1,6 +1,7 @@
 #include "dexpbd/planning/goal_sampling.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <memory>
 #include <optional>
@@ -101,6 +102,7 @@ void validate(const GoalSamplingProblem& problem, const GoalSamplingOptions& opt
     if (seen[d]) throw InputError(kWhere, "problem.dofs: dof " + std::to_string(d) + " repeated");
     seen[d] = 1;
   }
+  if (!(options.time_limit >= 0.0)) throw InputError(kWhere, "options.time_limit must be >= 0 [s]");
   if (!(options.random_radius >= 0.0)) {
     throw InputError(kWhere, "options.random_radius must be >= 0");
   }
@@ -173,8 +175,14 @@ GoalSamplingResult sample_goals(const GoalSamplingProblem& problem,
 
   std::mt19937_64 rng(options.seed);
   std::vector<core::IkTarget> targets;
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto out_of_time = [&] {
+    return options.time_limit > 0.0 &&
+           std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() >
+               options.time_limit;
+  };
   while (result.attempts < options.max_attempts &&
-         static_cast<int>(result.goals.size()) < options.num_goals) {
+         static_cast<int>(result.goals.size()) < options.num_goals && !out_of_time()) {
     const bool from_start = options.first_attempt_from_start && result.attempts == 0;
     ++result.attempts;
     Eigen::VectorXd q = start.q;
@@ -217,7 +225,21 @@ GoalSamplingResult sample_goals(const GoalSamplingProblem& problem,
     if (!projected.success) continue;
     ++result.projection_succeeded;
     if (!robot.within_limits(projected.q)) continue;
-    if (collision != nullptr && !collision->free(projected.q)) continue;
+    if (collision != nullptr && !collision->free(projected.q)) {
+      if (result.first_collision.empty()) {
+        const core::CollisionReport report =
+            core::collide_all(*problem.collision_model, *problem.collision_world, collision->data(),
+                              problem.collision_options);
+        for (std::size_t i = 0; i < report.pairs.size() && i < 3; ++i) {
+          std::ostringstream pair;
+          pair << (i ? ", " : "") << report.pairs[i].name_a << " <-> " << report.pairs[i].name_b
+               << " (" << report.pairs[i].penetration_depth * 1e3 << " mm)";
+          result.first_collision += pair.str();
+        }
+        if (result.first_collision.empty()) result.first_collision = "touching contact";
+      }
+      continue;
+    }
     ++result.collision_free;
     const bool duplicate =
         std::any_of(result.goals.begin(), result.goals.end(), [&](const Eigen::VectorXd& g) {
@@ -252,6 +274,8 @@ GoalSamplingResult sample_goals(const GoalSamplingProblem& problem,
         << result.projection_statistics[worst].failures << " failures)";
     } else {
       m << "every projected goal was outside the joint limits or in collision";
+      if (!result.first_collision.empty())
+        m << " (first collision: " << result.first_collision << ")";
     }
   }
   result.message = m.str();

@@ -341,9 +341,13 @@ class Planner {
       w.held.push_back(held);
     }
     for (const HeldObject& h : w.held) w.before.X_WO.erase(h.object);
-    // Objects the robot touches in this arc (contacts of hand links with free objects).
-    for (const TaskConstraint& c : sa.constraints) {
-      const ContactConstraint* k = as_contact(c);
+    // Objects the robot touches in this arc or at its target node (contacts of hand links with
+    // free objects): those links may touch them.
+    std::vector<const TaskConstraint*> contact_sources;
+    for (const TaskConstraint& c : sa.constraints) contact_sources.push_back(&c);
+    for (const TaskConstraint& c : graph_.nodes[sa.to].constraints) contact_sources.push_back(&c);
+    for (const TaskConstraint* cp : contact_sources) {
+      const ContactConstraint* k = as_contact(*cp);
       if (k == nullptr) continue;
       for (int side = 0; side < 2; ++side) {
         const std::string& m = side == 0 ? k->a : k->b;
@@ -600,6 +604,7 @@ class Planner {
     o.num_goals = options_.goals_per_round;
     o.seed = rng_();
     o.first_attempt_from_start = a.rounds == 1;
+    o.time_limit = std::max(1e-3, remaining());
     const GoalSamplingResult r = sample_goals(g, o);
     add_statistics(goal_tasks, r.projection_statistics);
     a.goals = r.goals;
@@ -625,17 +630,23 @@ class Planner {
     cp.collision_model = &world_.collision_model();
     cp.collision_world = &world_.collision_world();
     std::vector<Eigen::VectorXd> kept;
+    std::string last;
     for (const Eigen::VectorXd& q : a.goals) {
+      if (remaining() <= 0.0) break;
       cp.start = a.world.after;
       cp.start.q = q;
       ContactProjectionOptions o;
       o.seed = rng_();
       const ContactProjectionResult r = project_contacts(cp, o);
-      if (r.success) kept.push_back(r.q);
+      if (r.success) {
+        kept.push_back(r.q);
+      } else {
+        last = r.message;
+      }
     }
     if (kept.empty()) {
       a.message = "arc " + std::to_string(a.segment.arc) +
-                  ": contact projection failed for every sampled goal";
+                  ": contact projection failed for every sampled goal (last: " + last + ")";
     }
     a.goals = kept;
   }
@@ -675,41 +686,33 @@ class Planner {
     Projector check(ev_, pcs);
     double worst = 0.0;
     for (const double d : check.distances(probe.world.before, data_)) worst = std::max(worst, d);
-    ProjectionOptions po = options_.approach_projection;
-    if (worst <= po.tolerance) return std::nullopt;
-    po.dofs = dofs_of(cs, probe.world.before.attached);
+    if (worst <= options_.goal_sampling.projection.tolerance) return std::nullopt;
     const auto t_start = Clock::now();
-    po.seed = rng_();
-    if (po.restarts == 0) po.restarts = 20;
-    Projector projector(ev_, pcs, po);
-    internal::StateCollision collision(world_.collision_model(), world_.collision_world(),
-                                       probe.world.before, probe.world.touch_links,
-                                       probe.world.allowed, core::CollisionOptions{});
-    std::vector<Eigen::VectorXd> goals;
-    ProjectionResult best;
-    best.max_distance = std::numeric_limits<double>::infinity();
-    int in_collision = 0;
-    for (int attempt = 0; attempt < options_.goal_rounds * options_.goals_per_round; ++attempt) {
-      if (remaining() <= 0.0) break;
-      WorldState s = probe.world.before;
-      if (attempt > 0) robot_.randomize_dofs(s.q, po.dofs, rng_);
-      const ProjectionResult r = projector.project(s, data_, rng_);
-      if (!r.success && r.max_distance < best.max_distance) best = r;
-      if (!r.success || !robot_.within_limits(r.q)) continue;
-      if (!collision.free(r.q)) {
-        ++in_collision;
-        continue;
-      }
-      goals.push_back(r.q);
-      if (static_cast<int>(goals.size()) >= options_.goals_per_round) break;
-    }
-    add_statistics(cs, projector.statistics());
+    // Configurations satisfying them: goal sampling (region targets, IK, projection,
+    // collision-free), with a larger attempt budget than an arc's goal round.
+    GoalSamplingProblem g;
+    g.evaluator = &ev_;
+    g.goal_constraints = pcs;
+    g.start = probe.world.before;
+    g.dofs = dofs_of(cs, probe.world.before.attached);
+    g.collision_model = &world_.collision_model();
+    g.collision_world = &world_.collision_world();
+    g.attached_touch_links = probe.world.touch_links;
+    g.allowed_contacts = probe.world.allowed;
+    GoalSamplingOptions go = options_.goal_sampling;
+    go.num_goals = options_.goals_per_round;
+    go.max_attempts =
+        std::max(go.max_attempts, 20 * options_.goals_per_round * options_.goal_rounds);
+    go.random_radius = 0.0;  // the scene's configuration is arbitrary: search the whole range
+    go.seed = rng_();
+    go.time_limit = std::max(1e-3, remaining());
+    const GoalSamplingResult gr = sample_goals(g, go);
+    add_statistics(cs, gr.projection_statistics);
+    const std::vector<Eigen::VectorXd>& goals = gr.goals;
     if (goals.empty()) {
-      std::ostringstream m;
-      m << "approach: no collision-free configuration satisfies arc " << arc << "'s " << cs.size()
-        << " start-independent path constraints (" << in_collision << " projections in collision)";
-      if (std::isfinite(best.max_distance)) m << "; closest projection: " << best.message;
-      fail_message(m.str());
+      fail_message("approach: no collision-free configuration satisfies arc " +
+                   std::to_string(arc) + "'s " + std::to_string(cs.size()) +
+                   " start-independent path constraints: " + gr.message);
       return std::nullopt;
     }
     CbirrtProblem p;
@@ -771,7 +774,7 @@ class Planner {
 // ---------------------------------------------------------------------------------------------
 
 PlanningWorld::PlanningWorld(const StrategyGraph& graph, const core::Scene& scene,
-                             core::ObjectLibrary& objects)
+                             core::ObjectLibrary& objects, bool full_mesh_contacts)
     : scene_(scene) {
   if (graph.embodiment.kind != "robot" || !graph.embodiment.hand_map) {
     throw InputError("strategy graph",
@@ -802,6 +805,7 @@ PlanningWorld::PlanningWorld(const StrategyGraph& graph, const core::Scene& scen
   collision_ = std::make_shared<const core::CollisionModel>(robot_);
   constraints::ConstraintEvaluatorOptions eo;
   eo.collision = collision_;
+  eo.object_full_mesh = full_mesh_contacts;
   evaluator_ = std::make_unique<constraints::ConstraintEvaluator>(
       constraints::ConstraintEvaluator::from_scene(robot_, *graph.embodiment.hand_map, scene,
                                                    objects, eo));

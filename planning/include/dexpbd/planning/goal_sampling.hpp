@@ -50,9 +50,10 @@ struct GoalSamplingProblem {
 };
 
 struct GoalSamplingOptions {
-  int num_goals = 1;       ///< stop after this many distinct goals (> 0)
-  int max_attempts = 100;  ///< stop after this many attempts (> 0)
-  std::uint64_t seed = 1;  ///< the sampler's std::mt19937_64; same seed, same goals
+  int num_goals = 1;        ///< stop after this many distinct goals (> 0)
+  int max_attempts = 100;   ///< stop after this many attempts (> 0)
+  double time_limit = 0.0;  ///< stop after this many seconds (0 = no limit, >= 0)
+  std::uint64_t seed = 1;   ///< the sampler's std::mt19937_64; same seed, same goals
   /// Seed each projection with multi-frame IK to sampled targets (true) or start it from a
   /// uniform random configuration of the planned dofs (false: projection-only baseline).
   bool use_ik_seeding = true;
@@ -92,6 +93,9 @@ struct GoalSamplingResult {
   std::vector<std::string> ik_frames;
   /// Per goal constraint (problem order), from the Projector: attempts and failures.
   std::vector<ConstraintStatistics> projection_statistics;
+  /// The colliding pairs of the first projected goal rejected for collision ("a <-> b (depth
+  /// mm)", at most three), empty when none was.
+  std::string first_collision;
   /// Summary; when no goal was found, why (stage counts, the most violated constraint).
   std::string message;
   bool success() const { return !goals.empty(); }

@@ -55,9 +55,12 @@ class PlanningWorld {
   /// Loads the robot named by the scene (scene.robot required) and the scene's objects from
   /// `objects`. The graph must be relaxed for a robot (embodiment kind "robot" with a hand
   /// map) and every graph object must be a scene instance of the same object id. InputError
-  /// naming the graph/scene otherwise.
+  /// naming the graph/scene otherwise. Contact constraints are evaluated against the objects'
+  /// convex pieces (their collision representation, ~100x faster than the full mesh and
+  /// conservative: a contact within the threshold of the pieces may be farther from the scanned
+  /// surface) unless full_mesh_contacts.
   PlanningWorld(const constraints::StrategyGraph& graph, const core::Scene& scene,
-                core::ObjectLibrary& objects);
+                core::ObjectLibrary& objects, bool full_mesh_contacts = false);
 
   const core::Scene& scene() const { return scene_; }
   const core::KinematicModel& robot() const { return *robot_; }
