@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <Eigen/Core>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -202,6 +204,78 @@ TEST_F(LearnCli, BadInputExitsTwoNamingTheProblem) {
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.output.find("spoon-lift_000.json"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(dir_ / "x.json"));
+}
+
+// dexpbd plan on the learned graph (docs/strategy_planning.md#status-and-measured-results): the
+// whole relaxed graph is over-specialised and ends in a clear "no plan" within the time limit;
+// with the right wrist's box constraints relative to the spoon and the contact constraints
+// (what a generalisation keeps; chosen here by name), the approach, the reach and the press
+// (spoon pushed, predicted to tip) plan, and the command's independent check passes.
+TEST_F(LearnCli, PlanReachesAndPressesWithTheWristAndContactConstraints) {
+  ASSERT_EQ(learn_.exit_code, 0) << learn_.output;
+  const fs::path relaxed = dir_ / "plan_relaxed.json";
+  CommandRun r = run("relax " + (dir_ / "strategy.json").string() + " -o " + relaxed.string() +
+                     " --samples 4000 --robot-samples 40000 --datasets " DEXPBD_DATASETS_DIR);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::string scene = std::string(DEXPBD_DATASETS_DIR) + "/scenes/spoon_lift_synth.json";
+
+  // Everything: no plan, the approach named, within the time limit.
+  const fs::path all_report = dir_ / "plan_all_report.json";
+  r = run("plan " + relaxed.string() + " --scene " + scene + " -o " +
+          (dir_ / "plan_all.json").string() + " --report " + all_report.string() +
+          " --time-limit 10");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  const json all = read(all_report);
+  EXPECT_FALSE(all["success"].get<bool>());
+  EXPECT_NE(all["message"].get<std::string>().find("approach"), std::string::npos) << all;
+  EXPECT_LT(all["planning_time_s"].get<double>(), 12.0);
+  EXPECT_FALSE(all["statistics"].empty());
+
+  // The wrist + contact selection, reach and press.
+  const json g = read(relaxed);
+  json ids = json::array();
+  for (const json* list : {&g["nodes"], &g["arcs"]}) {
+    for (const json& part : *list) {
+      for (const json& c : part["constraints"]) {
+        const bool wrist = (c["type"] == "position" || c["type"] == "orientation") &&
+                           c["a"] == "right/wrist" && c["b"] == "spoon/com" &&
+                           c["region"]["type"] == "box";
+        if (wrist || c["type"] == "contact") ids.push_back(c["id"]);
+      }
+    }
+  }
+  ASSERT_GT(ids.size(), 10u);
+  const fs::path active = dir_ / "active.json", plan = dir_ / "plan.json",
+                 report = dir_ / "plan_report.json";
+  std::ofstream(active) << json{{"active", ids}}.dump() << "\n";
+  r = run("plan " + relaxed.string() + " --scene " + scene + " -o " + plan.string() + " --report " +
+          report.string() + " --active " + active.string() +
+          " --last-arc 1 --time-limit 30 --seed 3");
+  std::printf("%s", r.output.c_str());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const json rep = read(report);
+  EXPECT_TRUE(rep["success"].get<bool>());
+  EXPECT_EQ(rep["subgoals_reached"].get<int>(), 2);
+  EXPECT_TRUE(rep["check"]["ok"].get<bool>()) << rep["check"];
+  EXPECT_EQ(rep["check"]["collisions"].get<int>(), 0);
+  EXPECT_GT(rep["check"]["constraint_evaluations"].get<int>(), 0);
+  const json p = read(plan);
+  EXPECT_EQ(p["format"], "dexpbd.plan");
+  ASSERT_EQ(p["segments"].size(), 3u);  // approach, reach, press
+  EXPECT_EQ(p["segments"][0]["kind"], "approach");
+  // The press pushes the spoon: its predicted pose after the arc differs from before.
+  const json& press = p["segments"][2];
+  const auto position = [](const json& pose) {
+    return Eigen::Vector3d(pose["position"][0].get<double>(), pose["position"][1].get<double>(),
+                           pose["position"][2].get<double>());
+  };
+  EXPECT_GT((position(press["X_WO_after"]["spoon"]) - position(press["X_WO"]["spoon"])).norm() +
+                std::abs(press["X_WO_after"]["spoon"]["quaternion_wxyz"][0].get<double>() -
+                         press["X_WO"]["spoon"]["quaternion_wxyz"][0].get<double>()),
+            1e-4);
+  for (const json& s : p["segments"]) {
+    for (const json& d : s["max_distance"]) EXPECT_LE(d.get<double>(), 1e-3);
+  }
 }
 
 }  // namespace
