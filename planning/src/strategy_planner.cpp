@@ -610,8 +610,16 @@ class Planner {
     a.goals = r.goals;
     if (!r.success())
       a.message = "arc " + std::to_string(a.segment.arc) + " goal sampling: " + r.message;
-    // Held objects are rigid in the hand (their contacts hold by construction).
+    // Contact projection of the (collision-free) goals' contacts; not for arcs that hold an
+    // object (their contacts hold by the attachment).
     if (options_.contact_projection && !a.goals.empty() && a.world.held.empty()) contact_project(a);
+  }
+
+  // The planner's own collision rules at the goal (allowed contacts, held objects).
+  bool collision_free(const ArcAttempt& a, const Eigen::VectorXd& q) const {
+    internal::StateCollision c(world_.collision_model(), world_.collision_world(), a.world.after,
+                               a.world.touch_links, a.world.allowed, core::CollisionOptions{});
+    return c.free(q);
   }
 
   // Contacts of the goal with objects and the table: remove penetrations, approach along the
@@ -627,6 +635,7 @@ class Planner {
     }
     if (cp.contacts.empty()) return;
     cp.check_constraints = a.goal;
+    cp.dofs = a.dofs;
     cp.collision_model = &world_.collision_model();
     cp.collision_world = &world_.collision_world();
     std::vector<Eigen::VectorXd> kept;
@@ -638,8 +647,9 @@ class Planner {
       ContactProjectionOptions o;
       o.seed = rng_();
       const ContactProjectionResult r = project_contacts(cp, o);
-      if (r.success) {
+      if (r.success && collision_free(a, r.q)) {
         kept.push_back(r.q);
+        if (static_cast<int>(kept.size()) >= options_.goals_per_round) break;
       } else {
         last = r.message;
       }
