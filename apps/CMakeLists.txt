@@ -12,6 +12,7 @@ add_library(dexpbd_app STATIC
   src/cmd_show.cpp
   src/cmd_relax.cpp
   src/cmd_plan.cpp
+  src/cmd_bench.cpp
 )
 add_library(dexpbd::app ALIAS dexpbd_app)
 target_include_directories(dexpbd_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
   dexpbd::app::register_show(app, body);
   dexpbd::app::register_relax(app, body);
   dexpbd::app::register_plan(app, body);
+  dexpbd::app::register_bench(app, body);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

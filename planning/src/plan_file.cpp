@@ -232,9 +232,8 @@ PlanCheck check_plan(const StrategyPlan& plan, const constraints::StrategyGraph&
       core::set_link_body_allowed(world.collision_model(), cd, robot.link_index(h.link_name), body,
                                   true);
       if (hc != nullptr) {
-        for (const auto& [human, link] : hc->links)
-          core::set_link_body_allowed(world.collision_model(), cd, robot.link_index(link), body,
-                                      true);
+        for (const int link : hand_links(robot, *hc))
+          core::set_link_body_allowed(world.collision_model(), cd, link, body, true);
       }
     }
     for (const auto& [link, object] : s.allowed_contacts) {

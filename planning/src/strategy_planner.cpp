@@ -337,7 +337,7 @@ class Planner {
           w.before.X_WO.count(object) ? w.before.X_WO.at(object) : Eigen::Isometry3d::Identity();
       held.X_LO = kd.X_WL[held.link].inverse() * X_WO;
       w.before.attached[object] = constraints::Attachment{held.link, held.X_LO};
-      for (const auto& [human, link] : h->links) w.touch_links.push_back(robot_.link_index(link));
+      for (const int link : hand_links(robot_, *h)) w.touch_links.push_back(link);
       w.held.push_back(held);
     }
     for (const HeldObject& h : w.held) w.before.X_WO.erase(h.object);
@@ -523,6 +523,21 @@ class Planner {
 
   double remaining() const { return options_.time_limit - seconds_since(t0_); }
 
+  // The configured motion planner on an arc's (or the approach's) problem.
+  CbirrtResult connect(const CbirrtProblem& p) {
+    const double limit = std::max(1e-3, std::min(options_.arc_time_limit, remaining()));
+    if (options_.motion_planner == StrategyPlanningOptions::MotionPlanner::kOmplBaseline) {
+      OmplBaselineOptions o = options_.ompl;
+      o.seed = rng_();
+      o.time_limit = limit;
+      return plan_ompl_baseline(p, o);
+    }
+    CbirrtOptions o = options_.cbirrt;
+    o.seed = rng_();
+    o.time_limit = limit;
+    return plan_cbirrt(p, o);
+  }
+
   // Goal rounds and tree searches until the arc is planned or its rounds are used up.
   bool plan_arc(int arc, ArcAttempt& a) {
     const auto t_arc = Clock::now();
@@ -555,10 +570,7 @@ class Planner {
       p.attached_touch_links = a.world.touch_links;
       p.allowed_contacts = a.world.allowed;
       p.dofs = a.dofs;
-      CbirrtOptions o = options_.cbirrt;
-      o.seed = rng_();
-      o.time_limit = std::max(1e-3, std::min(options_.arc_time_limit, remaining()));
-      const CbirrtResult r = plan_cbirrt(p, o);
+      const CbirrtResult r = connect(p);
       add_statistics(path_tasks, r.projection_statistics);
       if (r.status != CbirrtStatus::kSolved) {
         a.message = "arc " + std::to_string(arc) + ": " + r.message;
@@ -714,32 +726,38 @@ class Planner {
     go.max_attempts =
         std::max(go.max_attempts, 20 * options_.goals_per_round * options_.goal_rounds);
     go.random_radius = 0.0;  // the scene's configuration is arbitrary: search the whole range
-    go.seed = rng_();
-    go.time_limit = std::max(1e-3, remaining());
-    const GoalSamplingResult gr = sample_goals(g, go);
-    add_statistics(cs, gr.projection_statistics);
-    const std::vector<Eigen::VectorXd>& goals = gr.goals;
-    if (goals.empty()) {
-      fail_message("approach: no collision-free configuration satisfies arc " +
-                   std::to_string(arc) + "'s " + std::to_string(cs.size()) +
-                   " start-independent path constraints: " + gr.message);
-      return std::nullopt;
+    // Goal rounds: new goals and a new search when the motion planner fails.
+    CbirrtResult r;
+    int round = 0;
+    for (; round < options_.goal_rounds; ++round) {
+      if (remaining() <= 0.0) {
+        fail_message("approach: time limit reached");
+        return std::nullopt;
+      }
+      go.seed = rng_();
+      go.time_limit = std::max(1e-3, remaining());
+      const GoalSamplingResult gr = sample_goals(g, go);
+      add_statistics(cs, gr.projection_statistics);
+      if (gr.goals.empty()) {
+        fail_message("approach: no collision-free configuration satisfies arc " +
+                     std::to_string(arc) + "'s " + std::to_string(cs.size()) +
+                     " start-independent path constraints: " + gr.message);
+        return std::nullopt;
+      }
+      CbirrtProblem p;
+      p.evaluator = &ev_;
+      p.start = probe.world.before;
+      p.goals = gr.goals;
+      p.collision_model = &world_.collision_model();
+      p.collision_world = &world_.collision_world();
+      p.attached_touch_links = probe.world.touch_links;
+      p.allowed_contacts = probe.world.allowed;
+      p.dofs = g.dofs;
+      r = connect(p);
+      if (r.status == CbirrtStatus::kSolved) break;
     }
-    CbirrtProblem p;
-    p.evaluator = &ev_;
-    p.start = probe.world.before;
-    p.goals = goals;
-    p.collision_model = &world_.collision_model();
-    p.collision_world = &world_.collision_world();
-    p.attached_touch_links = probe.world.touch_links;
-    p.allowed_contacts = probe.world.allowed;
-    p.dofs = dofs_of(cs, probe.world.before.attached);
-    CbirrtOptions o = options_.cbirrt;
-    o.seed = rng_();
-    o.time_limit = std::max(1e-3, std::min(options_.arc_time_limit, remaining()));
-    const CbirrtResult r = plan_cbirrt(p, o);
     if (r.status != CbirrtStatus::kSolved) {
-      fail_message("approach: " + r.message);
+      fail_message("approach: " + r.message + " (" + std::to_string(round) + " goal rounds)");
       return std::nullopt;
     }
     PlanSegment s;
@@ -751,7 +769,7 @@ class Planner {
     s.held = probe.world.held;
     s.max_distance.assign(s.waypoints.size(), 0.0);
     s.planning_time = seconds_since(t_start);
-    s.attempts = 1;
+    s.attempts = round + 1;
     return s;
   }
 
@@ -829,6 +847,27 @@ PlanningWorld::PlanningWorld(const StrategyGraph& graph, const core::Scene& scen
     }
     q_start_[*dof] = value;
   }
+}
+
+std::vector<int> hand_links(const core::KinematicModel& robot,
+                            const core::HandCorrespondence& hand) {
+  std::set<int> dofs;
+  for (const std::string& joint : hand.finger_dofs) {
+    if (const auto d = robot.find_dof(joint)) dofs.insert(*d);
+  }
+  std::set<int> links;
+  if (const auto palm = hand.links.find("palm"); palm != hand.links.end()) {
+    if (const auto l = robot.find_link(palm->second)) links.insert(*l);
+  }
+  for (int l = 0; l < robot.num_links(); ++l) {
+    for (const int j : robot.support_joints(l)) {
+      if (dofs.count(robot.joints()[static_cast<std::size_t>(j)].dof)) {
+        links.insert(l);
+        break;
+      }
+    }
+  }
+  return {links.begin(), links.end()};
 }
 
 StrategyPlan plan_strategy(const StrategyGraph& graph, const PlanningWorld& world,

@@ -28,6 +28,7 @@ void register_learn(CLI::App& app, CommandBody& slot);
 void register_show(CLI::App& app, CommandBody& slot);
 void register_relax(CLI::App& app, CommandBody& slot);
 void register_plan(CLI::App& app, CommandBody& slot);
+void register_bench(CLI::App& app, CommandBody& slot);
 
 /// Writes a `--report` JSON file atomically (no-op for an empty path). Every report carries
 /// {"command", "version", "status"} plus the command's fields.

@@ -44,6 +44,7 @@
 #include "dexpbd/core/scene.hpp"
 #include "dexpbd/planning/cbirrt.hpp"
 #include "dexpbd/planning/goal_sampling.hpp"
+#include "dexpbd/planning/ompl_baseline.hpp"
 
 namespace dexpbd::planning {
 
@@ -108,8 +109,12 @@ struct StrategyPlanningOptions {
     return o;
   }();
   CbirrtOptions cbirrt;
-  /// Approach motion (unconstrained, collision-free) from the scene's configuration.
-  ProjectionOptions approach_projection;
+  /// Which motion planner connects an arc's start to its goals: CBiRRT, or the OMPL baseline
+  /// (ProjectedStateSpace + RRTConnect, docs/ompl_baseline.md) on the same problem — what
+  /// `dexpbd bench plan` compares. Goal sampling and everything else are shared.
+  enum class MotionPlanner { kCbirrt, kOmplBaseline };
+  MotionPlanner motion_planner = MotionPlanner::kCbirrt;
+  OmplBaselineOptions ompl;
   std::uint64_t seed = 1;
 };
 
@@ -179,6 +184,11 @@ struct StrategyPlan {
   std::vector<ConstraintPlanningStatistics> statistics;  ///< constraints that took part, by id
   std::uint64_t seed = 1;
 };
+
+/// The robot links of one hand: its palm link and every link moved by one of its finger dofs
+/// (mapped or not). A held object may touch them.
+std::vector<int> hand_links(const core::KinematicModel& robot,
+                            const core::HandCorrespondence& hand);
 
 /// Plans the graph's arcs in `world`. Throws InputError for an unrelaxed graph, invalid
 /// options (arc range, non-positive budgets, unknown active ids) or a graph/scene mismatch;
