@@ -24,7 +24,9 @@ build: configure
 # demonstrations with contacts, and the real DexMV recording imported. Learning: the spoon-lift
 # strategy graph (segments, frames, constraints in four region types), relaxed for the
 # bimanual Allegro robot (workspace comparison per finger), summarised and drawn (DOT; SVG when
-# graphviz is installed). World model: describe
+# graphviz is installed). Planning: the reach and the press of the learned graph, planned with
+# the right wrist's box constraints relative to the spoon and the contacts (the whole graph is
+# over-specialised, docs/strategy_planning.md), checked independently. World model: describe
 # the default robot and the bundled scene, solve a collision-free bimanual pre-grasp with
 # multi-frame IK (both palms above the bottle and the spoon), and check the result for
 # collisions and clearances. Outputs and reports land in $(WORK)/.
@@ -38,6 +40,9 @@ demo: build
 	$(DEXPBD) learn $(WORK)/demos -o $(WORK)/strategy.json --report $(WORK)/learn_report.json
 	$(DEXPBD) relax $(WORK)/strategy.json -o $(WORK)/relaxed.json --report $(WORK)/relax_report.json
 	$(DEXPBD) show $(WORK)/relaxed.json --dot $(WORK)/relaxed.dot --report $(WORK)/show_report.json
+	$(DEXPBD) plan $(WORK)/relaxed.json --scene datasets/scenes/spoon_lift_synth.json \
+	  --select '^contact|^(position|orientation)\(right/wrist, spoon/com\)/box' --last-arc 1 \
+	  -o $(WORK)/plan.json --report $(WORK)/plan_report.json
 	$(DEXPBD) info datasets/robots/bimanual_lwr4_allegro.json --report $(WORK)/robot_info.json
 	$(DEXPBD) info datasets/scenes/table_three_objects.json --report $(WORK)/scene_info.json
 	$(DEXPBD) ik datasets/scenes/table_three_objects.json \

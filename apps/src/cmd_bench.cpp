@@ -32,6 +32,7 @@ struct BenchPlanArgs {
   std::string report;
   std::string datasets;
   std::string active;
+  std::string select;  // ECMAScript regex on constraint names
   std::string ranges = "spoon-lift";
   std::string object;
   std::string label;
@@ -103,19 +104,7 @@ int run_bench_plan(const BenchPlanArgs& args) {
     if (p != "cbirrt" && p != "ompl")
       throw InputError("--planners " + p, "expected cbirrt and/or ompl");
   }
-  std::optional<std::set<int>> active;
-  if (!args.active.empty()) {
-    const core::Json j = core::read_json_file(args.active);
-    const core::Json& ids = core::require_field(j, "active", args.active);
-    std::set<int> set;
-    for (const core::Json& id : ids) {
-      if (!id.is_number_integer())
-        throw InputError(args.active + ": active", "expected integer ids");
-      set.insert(id.get<int>());
-    }
-    active = set;
-  }
-
+  const std::optional<std::set<int>> active = select_constraints(graph, args.active, args.select);
   struct Stats {
     std::vector<double> times;  // successful runs
     int success = 0, check_failures = 0;
@@ -234,6 +223,8 @@ void register_bench(CLI::App& app, CommandBody& slot) {
       ->required();
   cmd->add_option("--report", args->report, "Write a JSON report (per run and summary)");
   cmd->add_option("--active", args->active, "JSON {\"active\": [ids]}: constraints taking part");
+  cmd->add_option("--select", args->select,
+                  "Plan only constraints whose name matches this regex (ECMAScript)");
   cmd->add_option("--ranges", args->ranges, "Placement ranges: spoon-lift or bottle-open")
       ->capture_default_str();
   cmd->add_option("--object", args->object,

@@ -24,6 +24,7 @@ struct PlanArgs {
   std::string report;
   std::string datasets;
   std::string active;  // file with {"active": [ids]} (e.g. from dexpbd generalize)
+  std::string select;  // ECMAScript regex on constraint names
   int first_arc = 0;
   int last_arc = -1;
   int goals = 3;
@@ -60,20 +61,7 @@ int run_plan(const PlanArgs& args) {
   } else if (args.projection != "newton") {
     throw InputError("--projection " + args.projection, "expected newton or rgd");
   }
-  if (!args.active.empty()) {
-    const core::Json j = core::read_json_file(args.active);
-    const core::Json& ids = core::require_field(j, "active", args.active);
-    if (!ids.is_array()) throw InputError(args.active + ": active", "expected an array of ids");
-    std::set<int> set;
-    for (std::size_t i = 0; i < ids.size(); ++i) {
-      if (!ids[i].is_number_integer())
-        throw InputError(args.active + ": active[" + std::to_string(i) + "]",
-                         "expected an integer id");
-      set.insert(ids[i].get<int>());
-    }
-    o.active_constraints = set;
-  }
-
+  o.active_constraints = select_constraints(graph, args.active, args.select);
   const planning::StrategyPlan plan = planning::plan_strategy(graph, world, o);
   const planning::PlanCheck check = planning::check_plan(plan, graph, world);
   planning::save_plan(plan, args.output);
@@ -153,6 +141,9 @@ void register_plan(CLI::App& app, CommandBody& slot) {
   cmd->add_option("--report", args->report, "Write a JSON report");
   cmd->add_option("--active", args->active,
                   "JSON file {\"active\": [ids]}: plan with these constraints only");
+  cmd->add_option("--select", args->select,
+                  "Plan only constraints whose name matches this regex (ECMAScript), e.g. "
+                  "'^contact|^position\\(right/wrist, spoon/com\\)/box'; with --active: both");
   cmd->add_option("--first-arc", args->first_arc, "First arc to plan")->capture_default_str();
   cmd->add_option("--last-arc", args->last_arc, "Last arc to plan (-1: the last)")
       ->capture_default_str();

@@ -1,6 +1,7 @@
 #include "dexpbd/app/world_loading.hpp"
 
 #include <fstream>
+#include <regex>
 
 #include "dexpbd/core/error.hpp"
 #include "dexpbd/core/robot_loader.hpp"
@@ -139,6 +140,47 @@ core::Json configuration_to_json(const core::KinematicModel& model, const Eigen:
   core::Json j = core::Json::object();
   for (int i = 0; i < model.num_dofs(); ++i) j[model.dof_name(i)] = q[i];
   return j;
+}
+
+std::optional<std::set<int>> select_constraints(const constraints::StrategyGraph& graph,
+                                                const std::string& active_file,
+                                                const std::string& select_regex) {
+  std::optional<std::set<int>> out;
+  if (!active_file.empty()) {
+    const core::Json j = core::read_json_file(active_file);
+    const core::Json& ids = core::require_field(j, "active", active_file);
+    if (!ids.is_array()) throw InputError(active_file + ": active", "expected an array of ids");
+    std::set<int> set;
+    for (std::size_t i = 0; i < ids.size(); ++i) {
+      if (!ids[i].is_number_integer()) {
+        throw InputError(active_file + ": active[" + std::to_string(i) + "]",
+                         "expected an integer constraint id");
+      }
+      set.insert(ids[i].get<int>());
+    }
+    out = set;
+  }
+  if (!select_regex.empty()) {
+    std::regex re;
+    try {
+      re = std::regex(select_regex, std::regex::ECMAScript);
+    } catch (const std::regex_error& e) {
+      throw InputError("--select " + select_regex,
+                       std::string("not a regular expression: ") + e.what());
+    }
+    std::set<int> set;
+    for (const constraints::TaskConstraint* c : graph.all_constraints()) {
+      if (std::regex_search(c->name(), re) && (!out || out->count(c->id))) set.insert(c->id);
+    }
+    if (set.empty()) {
+      throw InputError(
+          "--select " + select_regex,
+          "matches no constraint of the graph (names look like "
+          "'position(right/wrist, spoon/com)/box', 'contact(right.index_distal, spoon)')");
+    }
+    out = set;
+  }
+  return out;
 }
 
 }  // namespace dexpbd::app

@@ -5,8 +5,10 @@
 #include <filesystem>
 #include <memory>
 #include <optional>
+#include <set>
 #include <string>
 
+#include "dexpbd/constraints/strategy_graph.hpp"
 #include "dexpbd/core/json_io.hpp"
 #include "dexpbd/core/model.hpp"
 #include "dexpbd/core/object.hpp"
@@ -48,5 +50,12 @@ Eigen::VectorXd read_configuration(const core::KinematicModel& model,
                                    const std::filesystem::path& path,
                                    const Eigen::VectorXd& defaults);
 core::Json configuration_to_json(const core::KinematicModel& model, const Eigen::VectorXd& q);
+/// The constraint ids `dexpbd plan` / `bench plan` use: those of an --active file
+/// ({"active": [ids]}) and/or those whose TaskConstraint::name() matches the --select regex
+/// (ECMAScript, std::regex_search); both given: the intersection; neither: nullopt (all).
+/// InputError naming the file/element or the bad regex; a selection matching nothing is an error.
+std::optional<std::set<int>> select_constraints(const constraints::StrategyGraph& graph,
+                                                const std::string& active_file,
+                                                const std::string& select_regex);
 
 }  // namespace dexpbd::app
