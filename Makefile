@@ -72,7 +72,7 @@ test-asan: deps
 	  ctest --output-on-failure -j $(JOBS)
 
 format:
-	find core capture segmentation constraints apps tests bench -name '*.cpp' -o -name '*.hpp' | xargs clang-format -i
+	find core capture segmentation constraints planning apps tests bench -name '*.cpp' -o -name '*.hpp' | xargs clang-format -i
 
 clean:
 	rm -rf $(BUILD) $(ASAN_BUILD)
