@@ -41,7 +41,7 @@ struct BenchPlanArgs {
   int first_arc = 0;
   int last_arc = -1;
   double time_limit = 30.0;
-  double arc_time_limit = 5.0;
+  double arc_time_limit = 1.0;
   std::uint64_t seed = 1;
 };
 

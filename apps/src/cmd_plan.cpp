@@ -28,10 +28,10 @@ struct PlanArgs {
   int first_arc = 0;
   int last_arc = -1;
   int goals = 3;
-  int rounds = 3;
+  int rounds = 6;
   int backtracks = 4;
   double time_limit = 60.0;
-  double arc_time_limit = 5.0;
+  double arc_time_limit = 1.0;
   std::string projection = "newton";
   bool no_contact_projection = false;
   std::uint64_t seed = 1;

@@ -136,7 +136,8 @@ class Planner {
       const int arc = first + k;
       if (seconds_since(t0_) > options_.time_limit) {
         fail_message("time limit " + std::to_string(options_.time_limit) + " s reached in arc " +
-                     std::to_string(arc));
+                     std::to_string(arc) +
+                     (a.message.empty() ? "" : " (last failure: " + a.message + ")"));
         break;
       }
       if (!a.prepared) prepare(arc, a);
@@ -545,7 +546,8 @@ class Planner {
     const std::vector<const TaskConstraint*> path_tasks = pose_contact_only(a.sets.path);
     while (true) {
       if (remaining() <= 0.0) {
-        a.message = "time limit reached in arc " + std::to_string(arc);
+        a.message = "time limit reached in arc " + std::to_string(arc) +
+                    (a.message.empty() ? "" : " (last failure: " + a.message + ")");
         break;
       }
       if (a.goals.empty()) {

@@ -91,12 +91,14 @@ struct StrategyPlanningOptions {
   int last_arc = -1;
   /// Goals sampled per goal round and goal rounds per arc (each with fresh samples).
   int goals_per_round = 3;
-  int goal_rounds = 3;
+  int goal_rounds = 6;
   /// Backtracks to an earlier arc over the whole run.
   int max_backtracks = 4;
-  /// Whole-run wall-clock limit [s]; the tree search of one arc gets at most arc_time_limit.
+  /// Whole-run wall-clock limit [s]; one tree search gets at most arc_time_limit: sampling-based
+  /// search times are heavy-tailed, so short searches with fresh goals (goal rounds) finish
+  /// sooner than long ones (measured: docs/benchmarks.md#strategy-planning-issue-5).
   double time_limit = 60.0;
-  double arc_time_limit = 5.0;
+  double arc_time_limit = 1.0;
   /// Contact projection of sampled goals (planning/contact_projection.hpp).
   bool contact_projection = true;
   /// Predict pushed objects' poses at the target node from the node's constraints.
