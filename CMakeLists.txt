@@ -19,6 +19,12 @@ if(DEXPBD_SANITIZE)
   # The sanitizers' instrumentation makes GCC 12 report -Wmaybe-uninitialized inside
   # libstdc++ (std::function in <regex>); the Release build keeps the warning on.
   add_compile_options(-Wno-maybe-uninitialized)
+  # Under __SANITIZE_ADDRESS__ Eigen switches to its hand-made aligned allocator, while the
+  # Debian libraries (OMPL) were built with the plain malloc one: Eigen's inline functions
+  # shared with them then free pointers the other allocated (ASan: bad-free in
+  # ompl::base::ProjectionMatrix::ComputeRandom). ASan's malloc is 16-byte aligned on x86-64,
+  # like glibc's, so keep Eigen's usual choice.
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
