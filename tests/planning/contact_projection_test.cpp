@@ -265,14 +265,15 @@ TEST_F(ContactProjection, FingertipAboveTableApproachesIntoContact) {
 
 TEST_F(ContactProjection, UnreachableContactFailsNamingIt) {
   // The mug moved 3 m away along world x (beyond the arm's ~1.2 m reach).
-  const ContactConstraint placeholder = contact("right.index_distal", "mug", 0.005);
-  ContactProjectionProblem p = problem(f().q_start, &placeholder);
+  // A contact with any normal, only to measure the fingertip-mug direction for the real one.
+  const ContactConstraint probe = contact("right.index_distal", "mug", 0.005);
+  ContactProjectionProblem p = problem(f().q_start, &probe);
   Eigen::Isometry3d X_WO = p.start.X_WO.at("mug");
   X_WO.translation() += Eigen::Vector3d(3.0, 0.0, 0.0);
   p.start.X_WO["mug"] = X_WO;
   // Normal region: around the direction from the mug towards the fingertip, in the mug frame.
   constraints::EvaluationData data(*f().robot);
-  const auto e = f().evaluator->evaluate(placeholder, p.start, data, false);
+  const auto e = f().evaluator->evaluate(probe, p.start, data, false);
   ASSERT_GT(e.contact_distance, 2.0);
   const ContactConstraint c =
       contact("right.index_distal", "mug", 0.005,
