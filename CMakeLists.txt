@@ -41,6 +41,17 @@ find_package(MRPT 2.5 REQUIRED COMPONENTS obs io serialization poses)
 # OMPL 1.5 (Debian 12): state spaces, nearest neighbours, validity checking, the baseline
 # planners. Its config sets OMPL_INCLUDE_DIRS / OMPL_LIBRARIES (no imported target).
 find_package(ompl 1.5 REQUIRED)
+# Physics (simulation/): Bullet 3.24 incl. Featherstone multibodies; config sets BULLET_* vars.
+find_package(Bullet REQUIRED)
+# Mesh processing for surface correspondence (mapping/): CGAL 5.5 (header-only) and Spectra's
+# sparse eigensolvers (Laplace-Beltrami eigenfunctions).
+find_package(CGAL REQUIRED)
+find_package(spectra REQUIRED)
+# Distributed generalisation (generalize/): optional, on by default when Open MPI is found.
+option(DEXPBD_WITH_MPI "Build MPI support for dexpbd generalize --mpi" ON)
+if(DEXPBD_WITH_MPI)
+  find_package(MPI COMPONENTS CXX)
+endif()
 
 # Warnings for our own targets only (dependency headers are included as SYSTEM).
 function(dexpbd_warnings target)
@@ -62,6 +73,9 @@ add_subdirectory(capture)
 add_subdirectory(segmentation)
 add_subdirectory(constraints)
 add_subdirectory(planning)
+add_subdirectory(mapping)
+add_subdirectory(simulation)
+add_subdirectory(generalize)
 add_subdirectory(apps)
 
 if(DEXPBD_BUILD_TESTS)

@@ -13,10 +13,14 @@ add_library(dexpbd_app STATIC
   src/cmd_relax.cpp
   src/cmd_plan.cpp
   src/cmd_bench.cpp
+  src/cmd_map.cpp
+  src/cmd_execute.cpp
+  src/cmd_generalize.cpp
 )
 add_library(dexpbd::app ALIAS dexpbd_app)
 target_include_directories(dexpbd_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(dexpbd_app PUBLIC dexpbd::core dexpbd::capture dexpbd::constraints dexpbd::planning CLI11::CLI11)
+target_link_libraries(dexpbd_app PUBLIC dexpbd::core dexpbd::capture dexpbd::constraints dexpbd::planning
+  dexpbd::mapping dexpbd::simulation dexpbd::generalize CLI11::CLI11)
 target_compile_definitions(dexpbd_app PRIVATE DEXPBD_VERSION="${PROJECT_VERSION}")
 dexpbd_warnings(dexpbd_app)
 

@@ -7,6 +7,7 @@ add_library(dexpbd_planning STATIC
   src/state_collision.cpp
   src/strategy_planner.cpp
   src/plan_file.cpp
+  src/trajectory.cpp
 )
 add_library(dexpbd::planning ALIAS dexpbd_planning)
 target_include_directories(dexpbd_planning PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -16,6 +16,9 @@ PACKAGES=(
   libssl-dev               # SHA-256 of source files (provenance)
   libmrpt-dev              # MRPT rawlog export/import of demonstrations
   libompl-dev              # planning: state spaces, nearest neighbours, the RRTConnect baseline
+  libbullet-dev            # simulation: physics (btMultiBody robot, rigid objects)
+  libcgal-dev libspectra-dev  # mapping: mesh processing, Laplace-Beltrami eigenfunctions
+  libopenmpi-dev openmpi-bin  # generalize --mpi (optional at configure time)
   graphviz                 # dexpbd show --dot renders the strategy graph to SVG
   python3 python3-jsonschema  # tests check written graphs against docs/*.schema.json
 )

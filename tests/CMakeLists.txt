@@ -51,3 +51,8 @@ dexpbd_test(planning/goal_sampling_test dexpbd::planning)
 dexpbd_test(planning/ompl_baseline_test dexpbd::planning)
 dexpbd_test(planning/contact_projection_test dexpbd::planning)
 dexpbd_test(planning/strategy_planner_test dexpbd::planning)
+dexpbd_test(planning/trajectory_test dexpbd::planning)
+# Each later stage lists its own tests (owned with the stage's sources).
+include(${CMAKE_CURRENT_SOURCE_DIR}/mapping/tests.cmake)
+include(${CMAKE_CURRENT_SOURCE_DIR}/simulation/tests.cmake)
+include(${CMAKE_CURRENT_SOURCE_DIR}/generalize/tests.cmake)

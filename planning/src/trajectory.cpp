@@ -1,0 +1,2 @@
+// Scaffolding; replaced as the trajectory timing lands.
+namespace dexpbd::planning {}

@@ -1,0 +1,2 @@
+// dexpbd_simulation: scaffolding; replaced by the library's sources as they land.
+namespace dexpbd::simulation {}

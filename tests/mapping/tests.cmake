@@ -1,0 +1,1 @@
+# Tests of mapping/ (dexpbd_test(<path> <libs>) from tests/CMakeLists.txt).

@@ -1,0 +1,1 @@
+# Tests of simulation/ (dexpbd_test(<path> <libs>) from tests/CMakeLists.txt).
