@@ -212,6 +212,7 @@ void register_bench(CLI::App& app, CommandBody& slot) {
   CLI::App* bench =
       app.add_subcommand("bench", "Measure a pipeline stage (see docs/benchmarks.md)");
   bench->require_subcommand(1);
+  register_bench_correspond(*bench, slot);
   auto args = std::make_shared<BenchPlanArgs>();
   CLI::App* cmd = add_command(
       *bench, "plan",

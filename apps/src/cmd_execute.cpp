@@ -1,2 +1,5 @@
 // Scaffolding; replaced by the command's source as it lands.
 #include "dexpbd/app/commands.hpp"
+namespace dexpbd::app {
+void register_execute(CLI::App&, CommandBody&) {}
+}  // namespace dexpbd::app

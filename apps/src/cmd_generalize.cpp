@@ -1,2 +1,6 @@
 // Scaffolding; replaced by the command's source as it lands.
 #include "dexpbd/app/commands.hpp"
+namespace dexpbd::app {
+void register_problems(CLI::App&, CommandBody&) {}
+void register_generalize(CLI::App&, CommandBody&) {}
+}  // namespace dexpbd::app

@@ -21,6 +21,11 @@ int main(int argc, char** argv) {
   dexpbd::app::register_relax(app, body);
   dexpbd::app::register_plan(app, body);
   dexpbd::app::register_bench(app, body);
+  dexpbd::app::register_map(app, body);
+  dexpbd::app::register_correspond(app, body);
+  dexpbd::app::register_execute(app, body);
+  dexpbd::app::register_problems(app, body);
+  dexpbd::app::register_generalize(app, body);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -29,6 +29,14 @@ void register_show(CLI::App& app, CommandBody& slot);
 void register_relax(CLI::App& app, CommandBody& slot);
 void register_plan(CLI::App& app, CommandBody& slot);
 void register_bench(CLI::App& app, CommandBody& slot);
+// Later stages (cmd_map.cpp, cmd_execute.cpp, cmd_generalize.cpp).
+void register_map(CLI::App& app, CommandBody& slot);
+void register_correspond(CLI::App& app, CommandBody& slot);
+void register_execute(CLI::App& app, CommandBody& slot);
+void register_problems(CLI::App& app, CommandBody& slot);
+void register_generalize(CLI::App& app, CommandBody& slot);
+/// `dexpbd bench correspond` (cmd_map.cpp), added under the `bench` subcommand.
+void register_bench_correspond(CLI::App& bench, CommandBody& slot);
 
 /// Writes a `--report` JSON file atomically (no-op for an empty path). Every report carries
 /// {"command", "version", "status"} plus the command's fields.
