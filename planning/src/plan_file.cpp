@@ -53,6 +53,7 @@ Json to_json(const StrategyPlan& plan) {
   j["seed"] = plan.seed;
   j["planning_time_s"] = plan.planning_time;
   j["backtracks"] = plan.backtracks;
+  j["wall_clock_stops"] = plan.wall_clock_stops;
   j["dof_names"] = plan.dof_names;
   j["subgoals_reached"] = plan.subgoals_reached;
   Json subgoals = Json::array();
@@ -118,6 +119,7 @@ StrategyPlan strategy_plan_from_json(const Json& j, const std::string& where) {
     p.seed = field(j, "seed", where).get<std::uint64_t>();
     p.planning_time = core::require_number(j, "planning_time_s", where);
     p.backtracks = field(j, "backtracks", where).get<int>();
+    if (j.contains("wall_clock_stops")) p.wall_clock_stops = j["wall_clock_stops"].get<int>();
     p.dof_names = field(j, "dof_names", where).get<std::vector<std::string>>();
     p.subgoals_reached = field(j, "subgoals_reached", where).get<int>();
     for (const Json& s : field(j, "subgoals", where)) {

@@ -135,6 +135,7 @@ class Planner {
       ArcAttempt& a = arcs[k];
       const int arc = first + k;
       if (seconds_since(t0_) > options_.time_limit) {
+        ++plan_.wall_clock_stops;
         fail_message("time limit " + std::to_string(options_.time_limit) + " s reached in arc " +
                      std::to_string(arc) +
                      (a.message.empty() ? "" : " (last failure: " + a.message + ")"));
@@ -531,12 +532,16 @@ class Planner {
       OmplBaselineOptions o = options_.ompl;
       o.seed = rng_();
       o.time_limit = limit;
-      return plan_ompl_baseline(p, o);
+      CbirrtResult r = plan_ompl_baseline(p, o);
+      if (r.status == CbirrtStatus::kTimeout) ++plan_.wall_clock_stops;
+      return r;
     }
     CbirrtOptions o = options_.cbirrt;
     o.seed = rng_();
     o.time_limit = limit;
-    return plan_cbirrt(p, o);
+    CbirrtResult r = plan_cbirrt(p, o);
+    if (r.status == CbirrtStatus::kTimeout) ++plan_.wall_clock_stops;
+    return r;
   }
 
   // Goal rounds and tree searches until the arc is planned or its rounds are used up.
@@ -546,6 +551,7 @@ class Planner {
     const std::vector<const TaskConstraint*> path_tasks = pose_contact_only(a.sets.path);
     while (true) {
       if (remaining() <= 0.0) {
+        ++plan_.wall_clock_stops;
         a.message = "time limit reached in arc " + std::to_string(arc) +
                     (a.message.empty() ? "" : " (last failure: " + a.message + ")");
         break;
@@ -733,6 +739,7 @@ class Planner {
     int round = 0;
     for (; round < options_.goal_rounds; ++round) {
       if (remaining() <= 0.0) {
+        ++plan_.wall_clock_stops;
         fail_message("approach: time limit reached");
         return std::nullopt;
       }

@@ -183,6 +183,10 @@ struct StrategyPlan {
   int subgoals_reached = 0;
   double planning_time = 0.0;  ///< [s] wall clock, whole run
   int backtracks = 0;
+  /// Tree searches stopped by their wall-clock limit, plus 1 when the whole-run limit stopped
+  /// planning. 0 means the result depends only on the seed and the iteration budgets (not on
+  /// machine speed).
+  int wall_clock_stops = 0;
   std::vector<ConstraintPlanningStatistics> statistics;  ///< constraints that took part, by id
   std::uint64_t seed = 1;
 };

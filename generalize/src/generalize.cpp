@@ -1,2 +1,0 @@
-// dexpbd_generalize: scaffolding; replaced by the library's sources as they land.
-namespace dexpbd::generalize {}
