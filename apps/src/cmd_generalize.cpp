@@ -51,7 +51,8 @@ fs::path default_scene(const std::string& task, const std::string& datasets_opti
 }
 
 int run_problems(const ProblemsArgs& args) {
-  const fs::path scene_path = args.scene.empty() ? default_scene(args.task, args.datasets) : fs::path(args.scene);
+  const fs::path scene_path =
+      args.scene.empty() ? default_scene(args.task, args.datasets) : fs::path(args.scene);
   const core::Scene base = core::load_scene(scene_path);
   const fs::path out_dir =
       fs::path(args.output).has_parent_path() ? fs::path(args.output).parent_path() : ".";
@@ -75,8 +76,7 @@ int run_problems(const ProblemsArgs& args) {
               args.task.c_str(), static_cast<unsigned long long>(args.seed),
               args.obstacles ? ", with obstacles" : "");
   if (args.holdout_count > 0) {
-    if (args.holdout_output.empty())
-      throw InputError("--holdout", "needs --holdout-output FILE");
+    if (args.holdout_output.empty()) throw InputError("--holdout", "needs --holdout-output FILE");
     // Held-out problems: their own generator stream (a different seed), other names.
     generalize::ProblemGenerationOptions h = o;
     h.count = args.holdout_count;
@@ -87,8 +87,8 @@ int run_problems(const ProblemsArgs& args) {
                               : ".";
     const generalize::ProblemSet held = generalize::generate_problems(base, scene_path, hdir, h);
     generalize::save_problems(held, args.holdout_output);
-    report["holdout"] = {{"file", args.holdout_output}, {"count", args.holdout_count},
-                         {"seed", h.seed}};
+    report["holdout"] = {
+        {"file", args.holdout_output}, {"count", args.holdout_count}, {"seed", h.seed}};
     std::printf("%s: %d held-out problems\n", args.holdout_output.c_str(), args.holdout_count);
   } else if (!args.holdout_output.empty()) {
     throw InputError("--holdout-output", "needs --holdout N (N > 0)");
@@ -151,12 +151,9 @@ core::Json outcome_summary(const generalize::EvaluatedState& s) {
                    {"hit_time_limit", o.hit_time_limit},
                    {"message", o.message}});
   const double n = static_cast<double>(s.outcomes.size());
-  return {{"constraints", s.set_bits},
-          {"successes", s.successes},
-          {"problems", s.outcomes.size()},
-          {"success_rate", n > 0 ? s.successes / n : 0.0},
-          {"objective", s.objective},
-          {"per_problem", per}};
+  return {{"constraints", s.set_bits},     {"successes", s.successes},
+          {"problems", s.outcomes.size()}, {"success_rate", n > 0 ? s.successes / n : 0.0},
+          {"objective", s.objective},      {"per_problem", per}};
 }
 
 core::Json counts_by(const constraints::StrategyGraph& g, const std::set<int>& ids) {
@@ -266,8 +263,9 @@ int run_generalize(const GeneralizeArgs& args) {
   Progress progress("generalize", args.max_iterations, "iterations");
   so.on_iteration = [&](const generalize::IterationRecord& r) {
     char detail[160];
-    std::snprintf(detail, sizeof detail, "best %.3f, %d/%zu constraints, %d/%d solved, %.2f plans/s",
-                  r.best_objective, r.best_bits, candidates.size(), r.best_successes, n_train,
+    std::snprintf(detail, sizeof detail,
+                  "best %.3f, %d/%zu constraints, %d/%d solved, %.2f plans/s", r.best_objective,
+                  r.best_bits, candidates.size(), r.best_successes, n_train,
                   r.evaluations_per_second);
     progress.update(r.iteration, detail);
   };
@@ -336,8 +334,8 @@ int run_generalize(const GeneralizeArgs& args) {
   };
   std::printf("%s: %d -> %zu constraints after %d iterations (%s), %d plans in %.1f s (%s)\n",
               args.output.c_str(), static_cast<int>(candidates.size()), kept.size(),
-              result.iterations, result.stop_reason.c_str(), result.evaluations,
-              result.wall_time, train_runner ? "" : (mpi ? "MPI" : "threads"));
+              result.iterations, result.stop_reason.c_str(), result.evaluations, result.wall_time,
+              train_runner ? "" : (mpi ? "MPI" : "threads"));
   std::printf("  training success: %.0f%% before, %.0f%% after (%zu problems)\n",
               100 * rate(result.initial), 100 * rate(result.best), result.initial.outcomes.size());
   if (held_eval)
@@ -346,9 +344,10 @@ int run_generalize(const GeneralizeArgs& args) {
                 100 * held_report["after"]["success_rate"].get<double>(),
                 held_eval->problem_count());
   if (result.time_limited_outcomes > 0)
-    std::printf("  note: %d planning runs stopped on a wall-clock safety limit; such runs depend "
-                "on machine speed (raise the limits or lower --tree-iterations)\n",
-                result.time_limited_outcomes);
+    std::printf(
+        "  note: %d planning runs stopped on a wall-clock safety limit; such runs depend "
+        "on machine speed (raise the limits or lower --tree-iterations)\n",
+        result.time_limited_outcomes);
 
   core::Json report;
   report["status"] = result.finished ? "ok" : "aborted";
@@ -370,9 +369,10 @@ int run_generalize(const GeneralizeArgs& args) {
                        {"time_limit_s", so.time_limit},
                        {"clear_bits", so.clear_bits},
                        {"set_bits", so.set_bits},
-                       {"weights", {{"bits", so.weights.bits},
-                                    {"subgoal", so.weights.subgoal},
-                                    {"success", so.weights.success}}},
+                       {"weights",
+                        {{"bits", so.weights.bits},
+                         {"subgoal", so.weights.subgoal},
+                         {"success", so.weights.success}}},
                        {"tree_iterations", args.tree_iterations},
                        {"first_arc", args.first_arc},
                        {"last_arc", args.last_arc}};
@@ -431,8 +431,7 @@ void register_generalize(CLI::App& app, CommandBody& slot) {
   cmd->add_option("--select", args->select,
                   "Search over the constraints whose name matches (others are left out)");
   cmd->add_option("--active", args->active, "Search over the ids of this {\"active\"} file");
-  cmd->add_option("--population", args->population, "States per iteration")
-      ->capture_default_str();
+  cmd->add_option("--population", args->population, "States per iteration")->capture_default_str();
   cmd->add_option("--max-iterations", args->max_iterations, "Iteration limit")
       ->capture_default_str();
   cmd->add_option("--stall", args->stall, "Stop when the best has not changed this long")

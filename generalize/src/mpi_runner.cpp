@@ -38,8 +38,9 @@ class MpiRunner final : public BatchRunner {
  public:
   MpiRunner(const MpiSession& session, int chunk) : session_(session), chunk_(chunk) {
     if (session.size() < 2)
-      throw InputError("--mpi", "needs at least 2 ranks (mpirun -np K, K >= 2): rank 0 holds the "
-                                "population, the others plan");
+      throw InputError("--mpi",
+                       "needs at least 2 ranks (mpirun -np K, K >= 2): rank 0 holds the "
+                       "population, the others plan");
   }
   ~MpiRunner() override {
     for (int r = 1; r < session_.size(); ++r) send_string("", r, kTagStop);
@@ -145,8 +146,9 @@ void serve_mpi_jobs(const MpiSession& session, const StateEvaluator& evaluator, 
 bool mpi_available() { return false; }
 
 MpiSession::MpiSession() {
-  throw InputError("--mpi", "this build has no MPI support (configure with Open MPI installed and "
-                            "-DDEXPBD_WITH_MPI=ON)");
+  throw InputError("--mpi",
+                   "this build has no MPI support (configure with Open MPI installed and "
+                   "-DDEXPBD_WITH_MPI=ON)");
 }
 MpiSession::~MpiSession() = default;
 

@@ -46,7 +46,8 @@ ProblemOutcome PlanningEvaluator::evaluate(const std::vector<int>& active_ids, i
     const planning::PlanCheck check = planning::check_plan(plan, graph_, world);
     if (!check.ok) {
       out.success = false;
-      out.message = "plan check failed: " + (check.problems.empty() ? std::string("?") : check.problems.front());
+      out.message = "plan check failed: " +
+                    (check.problems.empty() ? std::string("?") : check.problems.front());
     }
   }
   out.subgoals_reached = plan.subgoals_reached;

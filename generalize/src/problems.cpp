@@ -31,11 +31,12 @@ PlacementRanges task_ranges(const std::string& task) {
     r.roll = 0.4, r.pitch = 0.4, r.place_z = true;
     return r;
   }
-  throw InputError("task '" + task + "'", "no placement ranges; expected spoon-lift or bottle-open");
+  throw InputError("task '" + task + "'",
+                   "no placement ranges; expected spoon-lift or bottle-open");
 }
 
-Eigen::Isometry3d draw_placement(const Eigen::Isometry3d& X_WO_reference,
-                                 const PlacementRanges& r, std::mt19937_64& rng) {
+Eigen::Isometry3d draw_placement(const Eigen::Isometry3d& X_WO_reference, const PlacementRanges& r,
+                                 std::mt19937_64& rng) {
   Eigen::Isometry3d X = X_WO_reference;
   X.translation().x() = uniform(rng, r.x0, r.x1);
   X.translation().y() = uniform(rng, r.y0, r.y1);
@@ -100,8 +101,7 @@ ProblemSet generate_problems(const core::Scene& base, const fs::path& base_scene
                                    uniform(rng, 0.10, 0.30));
           const double hx = 0.5 * table.size.x() - 0.5 * o.size.x();
           const double hy = 0.5 * table.size.y() - 0.5 * o.size.y();
-          const Eigen::Vector3d p_T(uniform(rng, -hx, hx), uniform(rng, -hy, hy),
-                                    0.5 * o.size.z());
+          const Eigen::Vector3d p_T(uniform(rng, -hx, hx), uniform(rng, -hy, hy), 0.5 * o.size.z());
           const double yaw = uniform(rng, -M_PI, M_PI);
           o.X_WO = table.X_WT * Eigen::Translation3d(p_T) *
                    Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ());
@@ -160,12 +160,9 @@ core::Json to_json(const ProblemSet& set) {
     for (const core::SceneObstacle& o : p.obstacles) obstacles.push_back(core::obstacle_to_json(o));
     problems.push_back({{"name", p.name}, {"X_WO", X}, {"obstacles", obstacles}});
   }
-  return {{"format", kFormat},
-          {"version", kVersion},
-          {"task", set.task},
-          {"base_scene", set.base_scene.generic_string()},
-          {"seed", set.seed},
-          {"problems", problems}};
+  return {{"format", kFormat}, {"version", kVersion},
+          {"task", set.task},  {"base_scene", set.base_scene.generic_string()},
+          {"seed", set.seed},  {"problems", problems}};
 }
 
 ProblemSet problem_set_from_json(const core::Json& j, const std::string& file,
@@ -205,9 +202,9 @@ ProblemSet problem_set_from_json(const core::Json& j, const std::string& file,
       const core::Json& os = pj["obstacles"];
       if (!os.is_array()) throw InputError(e + ".obstacles", "expected an array");
       for (std::size_t k = 0; k < os.size(); ++k)
-        p.obstacles.push_back(
-            core::obstacle_from_json(os[k], file, "problems[" + std::to_string(i) +
-                                                      "].obstacles[" + std::to_string(k) + "]"));
+        p.obstacles.push_back(core::obstacle_from_json(
+            os[k], file,
+            "problems[" + std::to_string(i) + "].obstacles[" + std::to_string(k) + "]"));
     }
     set.problems.push_back(std::move(p));
   }

@@ -4,9 +4,9 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <mutex>
 #include <random>
 #include <set>
-#include <mutex>
 #include <thread>
 #include <unordered_map>
 
@@ -34,7 +34,8 @@ class ThreadRunner final : public BatchRunner {
   ThreadRunner(const StateEvaluator& evaluator, int threads)
       : evaluator_(evaluator),
         threads_(threads > 0 ? threads
-                             : std::max(1, static_cast<int>(std::thread::hardware_concurrency()))) {}
+                             : std::max(1, static_cast<int>(std::thread::hardware_concurrency()))) {
+  }
 
   std::vector<ProblemOutcome> run(const std::vector<Job>& jobs) override {
     std::vector<ProblemOutcome> out(jobs.size());
@@ -94,9 +95,8 @@ core::Json state_to_json(const EvaluatedState& s) {
   core::Json lineage = core::Json::array();
   for (const MutationRecord& m : s.lineage)
     lineage.push_back({m.iteration, m.constraint_id, m.set, m.failure_rate});
-  return {{"bits", bits_to_hex(s.bits)},   {"objective", s.objective},
-          {"set_bits", s.set_bits},        {"successes", s.successes},
-          {"outcomes", outcomes},          {"lineage", lineage}};
+  return {{"bits", bits_to_hex(s.bits)}, {"objective", s.objective}, {"set_bits", s.set_bits},
+          {"successes", s.successes},    {"outcomes", outcomes},     {"lineage", lineage}};
 }
 
 EvaluatedState state_from_json(const core::Json& j, std::size_t n, const std::string& where,
@@ -110,8 +110,8 @@ EvaluatedState state_from_json(const core::Json& j, std::size_t n, const std::st
   const core::Json& ls = core::require_field(j, "lineage", where);
   for (const core::Json& l : ls) {
     if (!l.is_array() || l.size() != 4) throw InputError(where + ".lineage", "expected [4]");
-    s.lineage.push_back(MutationRecord{l[0].get<int>(), l[1].get<int>(), l[2].get<bool>(),
-                                       l[3].get<double>()});
+    s.lineage.push_back(
+        MutationRecord{l[0].get<int>(), l[1].get<int>(), l[2].get<bool>(), l[3].get<double>()});
   }
   finish_state(s, candidate_bits, w);
   return s;
@@ -145,16 +145,16 @@ std::unique_ptr<BatchRunner> make_thread_runner(const StateEvaluator& evaluator,
 
 double objective(const std::vector<ProblemOutcome>& outcomes, int set_bits, int candidate_bits,
                  const ObjectiveWeights& w) {
-  const double fraction =
-      candidate_bits > 0 ? static_cast<double>(set_bits) / static_cast<double>(candidate_bits) : 0.0;
+  const double fraction = candidate_bits > 0
+                              ? static_cast<double>(set_bits) / static_cast<double>(candidate_bits)
+                              : 0.0;
   double sum = 0.0;
   for (const ProblemOutcome& o : outcomes)
     sum += w.bits * fraction + w.subgoal * o.subgoals_reached + w.success * (o.success ? 1.0 : 0.0);
   return sum;
 }
 
-std::vector<double> failure_rates(const EvaluatedState& state,
-                                  const std::vector<int>& candidates) {
+std::vector<double> failure_rates(const EvaluatedState& state, const std::vector<int>& candidates) {
   std::unordered_map<int, std::size_t> index;
   for (std::size_t i = 0; i < candidates.size(); ++i) index[candidates[i]] = i;
   std::vector<double> attempts(candidates.size(), 0.0), failures(candidates.size(), 0.0);
@@ -350,20 +350,18 @@ SearchData read_checkpoint(const std::vector<int>& candidates, int problem_count
     d.population.push_back(state_from_json(
         pop[i], candidates.size(), file + ": population[" + std::to_string(i) + "]", n, o.weights));
   for (const core::Json& h : require_field(j, "history", file))
-    d.history.push_back(IterationRecord{h.at("iteration").get<int>(),
-                                        h.at("best_objective").get<double>(),
-                                        h.at("best_bits").get<int>(),
-                                        h.at("best_successes").get<int>(),
-                                        h.at("evaluations").get<int>(),
-                                        h.at("elapsed_s").get<double>(),
-                                        h.at("evaluations_per_s").get<double>()});
+    d.history.push_back(
+        IterationRecord{h.at("iteration").get<int>(), h.at("best_objective").get<double>(),
+                        h.at("best_bits").get<int>(), h.at("best_successes").get<int>(),
+                        h.at("evaluations").get<int>(), h.at("elapsed_s").get<double>(),
+                        h.at("evaluations_per_s").get<double>()});
   return d;
 }
 
 }  // namespace
 
-SearchResult run_search(const std::vector<int>& candidates, BatchRunner& runner,
-                        int problem_count, const SearchOptions& o) {
+SearchResult run_search(const std::vector<int>& candidates, BatchRunner& runner, int problem_count,
+                        const SearchOptions& o) {
   validate(candidates, problem_count, o);
   const auto t0 = Clock::now();
   const int n = static_cast<int>(candidates.size());
@@ -417,17 +415,17 @@ SearchResult run_search(const std::vector<int>& candidates, BatchRunner& runner,
     // own generator seeded from (seed, iteration, child).
     std::vector<EvaluatedState> children;
     for (int k = 0; k < o.population; ++k) {
-      const EvaluatedState& parent = d.population[static_cast<std::size_t>(k) % d.population.size()];
-      const std::uint64_t s = splitmix(splitmix(o.seed) ^ splitmix(static_cast<std::uint64_t>(
-                                                              d.iteration) * 1000003ULL + k));
+      const EvaluatedState& parent =
+          d.population[static_cast<std::size_t>(k) % d.population.size()];
+      const std::uint64_t s = splitmix(
+          splitmix(o.seed) ^ splitmix(static_cast<std::uint64_t>(d.iteration) * 1000003ULL + k));
       children.push_back(mutate(parent, candidates, o, d.iteration, s));
     }
     // Plan the children not seen before (one job per problem), all in one batch.
     std::vector<Job> jobs;
     std::vector<std::vector<bool>> pending;
     for (const EvaluatedState& c : children) {
-      if (cache.count(c.bits) ||
-          std::find(pending.begin(), pending.end(), c.bits) != pending.end())
+      if (cache.count(c.bits) || std::find(pending.begin(), pending.end(), c.bits) != pending.end())
         continue;
       pending.push_back(c.bits);
       const std::vector<int> ids = active_ids(c.bits, candidates);
@@ -466,8 +464,13 @@ SearchResult run_search(const std::vector<int>& candidates, BatchRunner& runner,
       ++d.stall;
     }
     const double t = elapsed();
-    IterationRecord rec{d.iteration,   d.best.objective, d.best.set_bits, d.best.successes,
-                        d.evaluations, t,                t > 0 ? d.evaluations / t : 0.0};
+    IterationRecord rec{d.iteration,
+                        d.best.objective,
+                        d.best.set_bits,
+                        d.best.successes,
+                        d.evaluations,
+                        t,
+                        t > 0 ? d.evaluations / t : 0.0};
     d.history.push_back(rec);
     if (!o.checkpoint.empty()) write_checkpoint(d, candidates, problem_count, o, t);
     if (o.on_iteration) o.on_iteration(rec);

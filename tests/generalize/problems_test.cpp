@@ -90,8 +90,7 @@ TEST(Problems, ObstaclesOnTheTableAndClearOfTheObject) {
       EXPECT_NEAR(c_T.z(), 0.5 * ob.size.z(), 1e-9);  // standing on the top
       EXPECT_LE(std::abs(c_T.x()), 0.5 * t.size.x());
       EXPECT_LE(std::abs(c_T.y()), 0.5 * t.size.y());
-      const double d =
-          (ob.X_WO.translation() - p.X_WO.at("spoon").translation()).head<2>().norm();
+      const double d = (ob.X_WO.translation() - p.X_WO.at("spoon").translation()).head<2>().norm();
       EXPECT_GE(d, o.obstacle_clearance + 0.5 * ob.size.head<2>().norm() - 1e-12);
     }
     const core::Scene s = problem_scene(base, p);
@@ -118,8 +117,8 @@ TEST(Problems, FileRoundTripAndHandWrittenSets) {
   ASSERT_EQ(back.problems.size(), 4u);
   for (std::size_t i = 0; i < 4; ++i) {
     EXPECT_EQ(back.problems[i].name, set.problems[i].name);
-    EXPECT_TRUE(back.problems[i].X_WO.at("spoon").isApprox(set.problems[i].X_WO.at("spoon"),
-                                                            1e-12));
+    EXPECT_TRUE(
+        back.problems[i].X_WO.at("spoon").isApprox(set.problems[i].X_WO.at("spoon"), 1e-12));
     EXPECT_EQ(back.problems[i].obstacles.size(), set.problems[i].obstacles.size());
   }
   // A hand-written set: one problem, no obstacles; an unknown object is named.
@@ -129,8 +128,8 @@ TEST(Problems, FileRoundTripAndHandWrittenSets) {
   };
   const std::string head = R"({"format": "dexpbd.problems", "version": 1, "base_scene": ")" +
                            scene_path.string() + R"(", "problems": )";
-  const ProblemSet hand = load_problems(write(
-      head + R"([{"name": "near", "X_WO": {"spoon": {"position": [0.8, 0.1, 0.73],
+  const ProblemSet hand = load_problems(
+      write(head + R"([{"name": "near", "X_WO": {"spoon": {"position": [0.8, 0.1, 0.73],
              "quaternion_wxyz": [1, 0, 0, 0]}}}]})"));
   EXPECT_EQ(hand.problems.size(), 1u);
   const core::Scene s = problem_scene(base, hand.problems[0]);

@@ -81,7 +81,8 @@ TEST(Mutation, ClearsBitsInProportionToTheirFailureRates) {
   EvaluatedState s;
   s.bits = {true, true, true, true, false};
   ProblemOutcome failed;
-  failed.statistics = {{1, {100, 60}}, {2, {100, 30}}, {3, {100, 10}}, {4, {100, 0}}, {5, {50, 50}}};
+  failed.statistics = {
+      {1, {100, 60}}, {2, {100, 30}}, {3, {100, 10}}, {4, {100, 0}}, {5, {50, 50}}};
   ProblemOutcome solved;  // solved problems' statistics do not count
   solved.success = true;
   solved.statistics = {{4, {100, 100}}};

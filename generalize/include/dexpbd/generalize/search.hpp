@@ -75,9 +75,9 @@ struct ObjectiveWeights {
 };
 
 struct SearchOptions {
-  int population = 4;           ///< states kept per iteration (>= 1)
-  int max_iterations = 200;     ///< iteration limit (>= 1)
-  int stall_iterations = 20;    ///< stop when the best state has not changed this long
+  int population = 4;              ///< states kept per iteration (>= 1)
+  int max_iterations = 200;        ///< iteration limit (>= 1)
+  int stall_iterations = 20;       ///< stop when the best state has not changed this long
   double time_limit = 4 * 3600.0;  ///< [s] wall clock (checked between iterations)
   ObjectiveWeights weights;
   /// Bits cleared per mutation after a failure / set after a success (the seed: 1 and 1).
@@ -118,7 +118,7 @@ struct IterationRecord {
   double best_objective = 0.0;
   int best_bits = 0;
   int best_successes = 0;
-  int evaluations = 0;  ///< planning runs so far (all iterations, cache misses)
+  int evaluations = 0;   ///< planning runs so far (all iterations, cache misses)
   double elapsed = 0.0;  ///< [s]
   double evaluations_per_second = 0.0;
 };
@@ -153,12 +153,13 @@ EvaluatedState mutate(const EvaluatedState& parent, const std::vector<int>& cand
 
 /// The seed of a planning run: a hash of the search seed, the state's bits and the problem, so a
 /// state is planned the same way whenever, wherever (thread, rank) it is evaluated.
-std::uint64_t evaluation_seed(std::uint64_t search_seed, const std::vector<bool>& bits, int problem);
+std::uint64_t evaluation_seed(std::uint64_t search_seed, const std::vector<bool>& bits,
+                              int problem);
 
 /// Runs the search over `candidates` (constraint ids). InputError for empty candidates or
 /// invalid options, or a checkpoint that does not match (other candidates, seed, population).
-SearchResult run_search(const std::vector<int>& candidates, BatchRunner& runner,
-                        int problem_count, const SearchOptions& options);
+SearchResult run_search(const std::vector<int>& candidates, BatchRunner& runner, int problem_count,
+                        const SearchOptions& options);
 
 /// Plans the state `bits` (over candidates) on every problem of `runner` (e.g. the held-out
 /// set): success count and outcomes.
