@@ -33,6 +33,7 @@ struct ProblemsArgs {
   std::string datasets;
   std::string scene;
   std::string object;
+  std::vector<std::string> carry;
   std::string output;
   std::string holdout_output;
   std::string report;
@@ -47,6 +48,7 @@ struct ProblemsArgs {
 fs::path default_scene(const std::string& task, const std::string& datasets_option) {
   const fs::path datasets = resolve_objects_root(datasets_option, {}).parent_path();
   if (task == "spoon-lift") return datasets / "scenes" / "spoon_lift_synth.json";
+  if (task == "bottle-open") return datasets / "scenes" / "bottle_open_synth.json";
   throw InputError("--task " + task, "no bundled scene for this task; pass --scene");
 }
 
@@ -59,6 +61,13 @@ int run_problems(const ProblemsArgs& args) {
   generalize::ProblemGenerationOptions o;
   o.task = args.task;
   o.object = args.object;
+  o.carried = args.carry;
+  if (args.carry.empty() && args.task == "bottle-open") {
+    // The cap sits on the bottle: every other object moves with the placed one.
+    const std::string placed = args.object.empty() ? base.objects.front().name : args.object;
+    for (const core::SceneObject& so : base.objects)
+      if (so.name != placed) o.carried.push_back(so.name);
+  }
   o.count = args.count;
   o.seed = args.seed;
   o.obstacles = args.obstacles;
@@ -184,12 +193,33 @@ int run_generalize(const GeneralizeArgs& args) {
   core::ObjectLibrary objects(
       resolve_objects_root(args.datasets, train.base_scene_path().parent_path()));
 
-  // Candidates: the constraints the search decides on, in id order.
+  // Candidates: the constraints the search decides on, in id order: those selected (all by
+  // default) among the constraints planning the arcs first..last uses (the arcs, their target
+  // nodes and the next arc, whose start-independent constraints count at the last goal).
+  // Constraints outside that range are not searched over and stay in the output unchanged.
+  const int last = args.last_arc < 0 ? static_cast<int>(graph.arcs.size()) - 1 : args.last_arc;
+  if (args.first_arc < 0 || args.first_arc > last || last >= static_cast<int>(graph.arcs.size()))
+    throw InputError("--first-arc/--last-arc",
+                     "outside the graph's " + std::to_string(graph.arcs.size()) + " arcs");
+  std::set<int> in_range;
+  for (int a = args.first_arc; a <= std::min(last + 1, static_cast<int>(graph.arcs.size()) - 1);
+       ++a) {
+    for (const constraints::TaskConstraint& c : graph.arcs[a].constraints) in_range.insert(c.id);
+    if (a <= last)
+      for (const constraints::TaskConstraint& c : graph.nodes[graph.arcs[a].to].constraints)
+        in_range.insert(c.id);
+  }
   const std::optional<std::set<int>> selected = select_constraints(graph, args.active, args.select);
-  std::vector<int> candidates;
-  for (const constraints::TaskConstraint* c : graph.all_constraints())
-    if (!selected || selected->count(c->id)) candidates.push_back(c->id);
+  std::vector<int> candidates, outside;
+  for (const constraints::TaskConstraint* c : graph.all_constraints()) {
+    if (!in_range.count(c->id))
+      outside.push_back(c->id);
+    else if (!selected || selected->count(c->id))
+      candidates.push_back(c->id);
+  }
   std::sort(candidates.begin(), candidates.end());
+  if (candidates.empty())
+    throw InputError("--select/--active", "no constraint of the planned arcs selected");
 
   generalize::PlanningEvaluatorOptions eo;
   eo.planning.first_arc = args.first_arc;
@@ -300,10 +330,12 @@ int run_generalize(const GeneralizeArgs& args) {
       kept.push_back(candidates[i]);
       kept_set.insert(candidates[i]);
     }
-  constraints::StrategyGraph general = generalize::filter_constraints(graph, kept);
+  std::vector<int> output_ids = kept;
+  output_ids.insert(output_ids.end(), outside.begin(), outside.end());
+  constraints::StrategyGraph general = generalize::filter_constraints(graph, output_ids);
   if (result.finished) constraints::save_strategy_graph(general, args.output);
   if (!args.active_output.empty() && result.finished)
-    core::write_json_file_atomic({{"active", kept}}, args.active_output);
+    core::write_json_file_atomic({{"active", output_ids}}, args.active_output);
 
   // Removed constraints with the statistics that removed them (the best state's lineage).
   std::map<int, generalize::MutationRecord> last_clear;
@@ -379,6 +411,7 @@ int run_generalize(const GeneralizeArgs& args) {
   report["constraints"] = {{"before", counts_by(graph, all_set)},
                            {"after", counts_by(graph, kept_set)}};
   report["kept"] = kept;
+  report["outside_planned_arcs"] = outside.size();
   report["removed"] = removed;
   report["objective_per_iteration"] = history;
   report["training"] = {{"file", args.tests},
@@ -402,6 +435,8 @@ void register_problems(CLI::App& app, CommandBody& slot) {
       ->capture_default_str();
   cmd->add_option("--scene", args->scene, "Base scene (default: the task's bundled scene)");
   cmd->add_option("--object", args->object, "Object instance to place (default: the first)");
+  cmd->add_option("--carry", args->carry,
+                  "Instances moved rigidly with the placed one (bottle-open default: the others)");
   cmd->add_option("--count", args->count, "Training problems")->capture_default_str();
   cmd->add_option("--seed", args->seed, "Seed")->capture_default_str();
   cmd->add_flag("--obstacles", args->obstacles, "Random box obstacles on the table");

@@ -68,6 +68,11 @@ ProblemSet generate_problems(const core::Scene& base, const fs::path& base_scene
   const core::SceneObject* placed = base.find_object(object);
   if (placed == nullptr)
     throw InputError(base_scene.string(), "no object instance '" + object + "' to place");
+  for (const std::string& c : options.carried) {
+    if (base.find_object(c) == nullptr || c == object)
+      throw InputError(base_scene.string(),
+                       "carried object '" + c + "' is not another object instance of the scene");
+  }
   if (options.obstacles && !base.table)
     throw InputError(base_scene.string(), "obstacles need a table in the scene");
 
@@ -88,6 +93,8 @@ ProblemSet generate_problems(const core::Scene& base, const fs::path& base_scene
     std::snprintf(name, sizeof name, "%s_%03d", options.name_prefix.c_str(), i);
     p.name = name;
     p.X_WO[object] = draw_placement(placed->X_WO, ranges, rng);
+    const Eigen::Isometry3d motion = p.X_WO[object] * placed->X_WO.inverse();
+    for (const std::string& c : options.carried) p.X_WO[c] = motion * base.find_object(c)->X_WO;
     if (options.obstacles) {
       const core::SceneTable& table = *base.table;
       const int n = std::uniform_int_distribution<int>(1, options.max_obstacles)(rng);

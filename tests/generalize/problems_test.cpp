@@ -70,6 +70,26 @@ TEST(Problems, BottleRangesTiltAndLift) {
   EXPECT_THROW(task_ranges("juggling"), InputError);
 }
 
+TEST(Problems, CarriedObjectsMoveRigidlyWithThePlacedOne) {
+  const fs::path scene_path = kDatasets / "scenes/bottle_open_synth.json";
+  const core::Scene base = core::load_scene(scene_path);
+  ProblemGenerationOptions o;
+  o.task = "bottle-open";
+  o.object = "bottle";
+  o.carried = {"cap"};
+  o.count = 20;
+  const ProblemSet set = generate_problems(base, scene_path, fs::temp_directory_path(), o);
+  const Eigen::Isometry3d X_BC =
+      base.find_object("bottle")->X_WO.inverse() * base.find_object("cap")->X_WO;
+  for (const TestProblem& p : set.problems) {
+    const Eigen::Isometry3d X = p.X_WO.at("bottle").inverse() * p.X_WO.at("cap");
+    EXPECT_TRUE(X.isApprox(X_BC, 1e-9)) << p.name;
+    EXPECT_GE(p.X_WO.at("bottle").translation().z(), 0.7);
+  }
+  o.carried = {"lid"};
+  EXPECT_THROW(generate_problems(base, scene_path, fs::temp_directory_path(), o), InputError);
+}
+
 TEST(Problems, ObstaclesOnTheTableAndClearOfTheObject) {
   const fs::path scene_path = kDatasets / "scenes/spoon_lift_synth.json";
   const core::Scene base = core::load_scene(scene_path);

@@ -1,1 +1,3 @@
-# Tests of simulation/ (dexpbd_test(<path> <libs>) from tests/CMakeLists.txt).
+# Simulation tests (issue 6): paths relative to tests/.
+dexpbd_test(simulation/world_test dexpbd::simulation)
+dexpbd_test(simulation/execution_test dexpbd::simulation)

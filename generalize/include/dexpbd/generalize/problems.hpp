@@ -56,6 +56,8 @@ struct ProblemSet {
 struct ProblemGenerationOptions {
   std::string task;    ///< ranges (task_ranges)
   std::string object;  ///< instance to place; empty = the base scene's first object
+  /// Instances moved rigidly with the placed one (e.g. the cap on the bottle).
+  std::vector<std::string> carried;
   int count = 10;
   std::uint64_t seed = 1;
   std::string name_prefix = "problem";
