@@ -26,7 +26,11 @@ build: configure
 # bimanual Allegro robot (workspace comparison per finger), summarised and drawn (DOT; SVG when
 # graphviz is installed). Planning: the reach and the press of the learned graph, planned with
 # the right wrist's box constraints relative to the spoon and the contacts (the whole graph is
-# over-specialised, docs/strategy_planning.md), checked independently. World model: describe
+# over-specialised, docs/strategy_planning.md), checked independently. Execution: the plan timed
+# (jerk-limited) and run in Bullet, the graph's constraints validated on the simulated run (the
+# spoon does not tip in physics yet: reported, not hidden). Generalisation: training and
+# held-out test problems for the spoon (dexpbd generalize runs longer than a demo; see
+# docs/generalization.md). World model: describe
 # the default robot and the bundled scene, solve a collision-free bimanual pre-grasp with
 # multi-frame IK (both palms above the bottle and the spoon), and check the result for
 # collisions and clearances. Outputs and reports land in $(WORK)/.
@@ -43,6 +47,12 @@ demo: build
 	$(DEXPBD) plan $(WORK)/relaxed.json --scene datasets/scenes/spoon_lift_synth.json \
 	  --select '^contact|^(position|orientation)\(right/wrist, spoon/com\)/box' --last-arc 1 \
 	  -o $(WORK)/plan.json --report $(WORK)/plan_report.json
+	$(DEXPBD) execute $(WORK)/plan.json --graph $(WORK)/relaxed.json \
+	  --scene datasets/scenes/spoon_lift_synth.json --max-attempts 1 --record-every 10 \
+	  -o $(WORK)/run --report $(WORK)/execute_report.json \
+	  || echo "demo: the executed plan failed validation in physics (see $(WORK)/execute_report.json)"
+	$(DEXPBD) problems --task spoon-lift --count 4 --seed 1 -o $(WORK)/train.json \
+	  --holdout 4 --holdout-output $(WORK)/held.json --report $(WORK)/problems_report.json
 	$(DEXPBD) info datasets/robots/bimanual_lwr4_allegro.json --report $(WORK)/robot_info.json
 	$(DEXPBD) info datasets/scenes/table_three_objects.json --report $(WORK)/scene_info.json
 	$(DEXPBD) ik datasets/scenes/table_three_objects.json \
@@ -63,6 +73,9 @@ bench: build
 	$(BUILD)/bench/evaluation_bench --benchmark_repetitions=1
 	$(BUILD)/bench/learn_bench --benchmark_repetitions=1
 	$(BUILD)/bench/projection_bench --benchmark_repetitions=1
+	$(BUILD)/bench/timing_bench --benchmark_repetitions=1
+	$(BUILD)/bench/simulation_bench --benchmark_repetitions=1
+	$(BUILD)/bench/generalize_bench --benchmark_repetitions=1
 
 test-asan: deps
 	cmake -S . -B $(ASAN_BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DDEXPBD_SANITIZE=ON \
@@ -72,7 +85,7 @@ test-asan: deps
 	  ctest --output-on-failure -j $(JOBS)
 
 format:
-	find core capture segmentation constraints planning apps tests bench -name '*.cpp' -o -name '*.hpp' | xargs clang-format -i
+	find core capture segmentation constraints planning generalize mapping simulation apps tests bench -name '*.cpp' -o -name '*.hpp' | xargs clang-format -i
 
 clean:
 	rm -rf $(BUILD) $(ASAN_BUILD)

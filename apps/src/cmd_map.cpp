@@ -1,7 +1,348 @@
-// Scaffolding; replaced by the command's source as it lands.
+// `dexpbd correspond` (a surface map between two meshes), `dexpbd map` (a strategy graph mapped
+// to new objects) and `dexpbd bench correspond` (the correspondence evaluation: deformed copies
+// with known maps, landmark transfer between real pairs). docs/mapping.md.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <numeric>
+#include <string>
+#include <vector>
+
 #include "dexpbd/app/commands.hpp"
+#include "dexpbd/app/progress.hpp"
+#include "dexpbd/app/world_loading.hpp"
+#include "dexpbd/constraints/strategy_graph.hpp"
+#include "dexpbd/core/error.hpp"
+#include "dexpbd/mapping/evaluation.hpp"
+#include "dexpbd/mapping/graph_mapping.hpp"
+
 namespace dexpbd::app {
-void register_map(CLI::App&, CommandBody&) {}
-void register_correspond(CLI::App&, CommandBody&) {}
-void register_bench_correspond(CLI::App&, CommandBody&) {}
+namespace {
+
+namespace fs = std::filesystem;
+
+struct CorrespondArgs {
+  std::string a, b, output, report, method;
+  std::uint64_t seed = 1;
+  bool require_genus_zero = false;
+};
+
+int run_correspond(const CorrespondArgs& args) {
+  mapping::CorrespondenceOptions options;
+  if (!args.method.empty())
+    options.method = mapping::correspondence_method_from_string(args.method, "--method");
+  options.seed = args.seed;
+  mapping::SurfaceOptions surface;
+  surface.require_genus_zero = args.require_genus_zero;
+  const mapping::Surface a = mapping::prepare_surface(core::load_mesh(args.a), args.a, surface);
+  const mapping::Surface b = mapping::prepare_surface(core::load_mesh(args.b), args.b, surface);
+  for (const auto* s : {&a, &b})
+    if (s->topology.genus != 0)
+      std::fprintf(stderr, "dexpbd correspond: warning: %s has genus %d\n",
+                   (s == &a ? args.a : args.b).c_str(), s->topology.genus);
+  const mapping::SurfaceMap map = mapping::compute_correspondence(a, b, options);
+  core::write_json_file_atomic(mapping::to_json(map, args.a, args.b), args.output);
+  std::printf("%s -> %s: %s map of %zu -> %d vertices in %.2f s, written to %s\n", args.a.c_str(),
+              args.b.c_str(), mapping::to_string(map.method).c_str(), map.target_vertex.size(),
+              map.target_vertices, map.seconds, args.output.c_str());
+  core::Json report;
+  report["source"] = args.a;
+  report["target"] = args.b;
+  report["output"] = args.output;
+  report["method"] = mapping::to_string(map.method);
+  report["seed"] = args.seed;
+  report["seconds"] = map.seconds;
+  report["cpu_seconds"] = map.cpu_seconds;
+  report["topology_source"] = mapping::to_json(a.topology);
+  report["topology_target"] = mapping::to_json(b.topology);
+  report["cleaning"] = {{"source_removed_faces", a.removed_faces},
+                        {"target_removed_faces", b.removed_faces},
+                        {"source_repaired", a.repaired},
+                        {"source_duplicated_vertices", a.duplicated_vertices},
+                        {"target_repaired", b.repaired},
+                        {"target_duplicated_vertices", b.duplicated_vertices}};
+  report["details"] = map.details;
+  write_report(args.report, "correspond", report);
+  return kExitOk;
+}
+
+struct MapArgs {
+  std::string graph, output, report, method, datasets;
+  std::vector<std::string> objects;
+  std::uint64_t seed = 1;
+  bool drop_missing_labels = false;
+};
+
+int run_map(const MapArgs& args) {
+  std::vector<mapping::ObjectSubstitution> subs;
+  for (const std::string& o : args.objects)
+    subs.push_back(mapping::parse_substitution(o, "--object " + o));
+  const constraints::StrategyGraph graph = constraints::load_strategy_graph(args.graph);
+  core::ObjectLibrary objects(
+      resolve_objects_root(args.datasets, fs::path(args.graph).parent_path()));
+  mapping::GraphMappingOptions options;
+  if (!args.method.empty())
+    options.correspondence.method =
+        mapping::correspondence_method_from_string(args.method, "--method");
+  options.correspondence.seed = args.seed;
+  options.drop_missing_labels = args.drop_missing_labels;
+  mapping::GraphMappingResult result =
+      mapping::map_strategy_graph(graph, subs, objects, options, args.graph);
+  result.graph.provenance["mapping"]["command"] = "dexpbd map";
+  result.graph.provenance["mapping"]["input"] = args.graph;
+  constraints::save_strategy_graph(result.graph, args.output);
+  std::printf("%s: %zu -> %zu constraints, %d dropped, written to %s\n", args.graph.c_str(),
+              graph.num_constraints(), result.graph.num_constraints(),
+              result.report["dropped_constraints"].get<int>(), args.output.c_str());
+  core::Json report = result.report;
+  report["graph"] = args.graph;
+  report["output"] = args.output;
+  report["seed"] = args.seed;
+  write_report(args.report, "map", report);
+  return kExitOk;
+}
+
+struct BenchArgs {
+  std::vector<std::string> methods = {"intrinsic", "extrinsic"};
+  std::vector<std::string> objects;  // default: every object with a mesh.ply (no generated ones)
+  std::vector<std::string> deformations = {"scale", "bend", "remesh"};
+  std::string report, datasets;
+  int samples = 200;
+  std::uint64_t seed = 1;
+  bool real_pairs = true;
+};
+
+const std::vector<std::pair<std::string, std::string>> kRealPairs = {
+    {"031_spoon", "033_spatula"},
+    {"031_spoon", "030_fork"},
+    {"065-a_cups", "065-j_cups"},
+    {"006_mustard_bottle", "021_bleach_cleanser"}};
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+int run_bench_correspond(const BenchArgs& args) {
+  std::vector<mapping::CorrespondenceMethod> methods;
+  for (const std::string& m : args.methods)
+    methods.push_back(mapping::correspondence_method_from_string(m, "--methods " + m));
+  std::vector<mapping::Deformation> deformations;
+  for (const std::string& d : args.deformations) {
+    if (d == "scale")
+      deformations.push_back(mapping::Deformation::kNonUniformScale);
+    else if (d == "bend")
+      deformations.push_back(mapping::Deformation::kBend);
+    else if (d == "remesh")
+      deformations.push_back(mapping::Deformation::kRemesh);
+    else
+      throw InputError("--deformations " + d, "expected scale, bend or remesh");
+  }
+  if (args.samples <= 0) throw InputError("--samples", "must be > 0");
+  core::ObjectLibrary library(resolve_objects_root(args.datasets));
+  std::vector<std::string> ids = args.objects;
+  if (ids.empty())
+    for (const std::string& id : library.ids())
+      if (fs::exists(library.root() / id / "mesh.ply") && id.rfind("cap_", 0) != 0)
+        ids.push_back(id);
+
+  std::vector<double> thresholds;
+  for (int i = 0; i <= 25; ++i) thresholds.push_back(0.01 * i);
+  const long total = static_cast<long>(ids.size() * deformations.size() * methods.size() +
+                                       (args.real_pairs ? kRealPairs.size() * methods.size() : 0));
+  Progress progress("bench correspond", total, "pairs");
+  long done = 0;
+  core::Json per_pair = core::Json::array();
+  std::vector<std::vector<double>> all_errors(methods.size());
+  std::vector<std::vector<double>> seconds(methods.size()), cpu(methods.size());
+  core::Json skipped = core::Json::array();
+  for (const std::string& id : ids) {
+    const auto object = library.get(id);
+    mapping::Surface a;
+    try {
+      a = mapping::prepare_surface(*object->mesh, id, {});
+    } catch (const InputError& e) {
+      // e.g. a scan of several pieces (022_windex_bottle): listed, not evaluated.
+      skipped.push_back({{"object", id}, {"reason", e.what()}});
+      std::fprintf(stderr, "skipped: %s\n", e.what());
+      done += static_cast<long>(deformations.size() * methods.size());
+      continue;
+    }
+    for (std::size_t d = 0; d < deformations.size(); ++d) {
+      const mapping::DeformedCopy copy =
+          mapping::deform(a.mesh, deformations[d], args.seed + 1000 * d);
+      const mapping::Surface b = mapping::prepare_surface(copy.mesh, id + " (deformed)", {});
+      const std::vector<int> samples =
+          mapping::farthest_point_samples(a.mesh, args.samples, args.seed);
+      for (std::size_t m = 0; m < methods.size(); ++m) {
+        mapping::CorrespondenceOptions options;
+        options.method = methods[m];
+        options.seed = args.seed;
+        const mapping::SurfaceMap map = mapping::compute_correspondence(a, b, options);
+        const std::vector<double> errors =
+            mapping::geodesic_errors(map, copy.true_target_vertex, b.mesh, samples);
+        const std::vector<double> curve = mapping::error_curve(errors, thresholds);
+        all_errors[m].insert(all_errors[m].end(), errors.begin(), errors.end());
+        seconds[m].push_back(map.seconds);
+        cpu[m].push_back(map.cpu_seconds);
+        core::Json r;
+        r["object"] = id;
+        r["deformation"] = mapping::to_string(deformations[d]);
+        r["method"] = mapping::to_string(methods[m]);
+        r["vertices"] = {a.mesh.vertices.size(), b.mesh.vertices.size()};
+        r["seconds"] = map.seconds;
+        r["cpu_seconds"] = map.cpu_seconds;
+        r["under_0.05"] = curve[5];
+        r["under_0.25"] = curve[25];
+        r["mean_error"] = std::accumulate(errors.begin(), errors.end(), 0.0) / errors.size();
+        r["curve"] = curve;
+        per_pair.push_back(r);
+        progress.update(++done, id + " " + mapping::to_string(deformations[d]));
+        if (!progress.enabled())
+          std::fprintf(stderr, "%-22s %-7s %-9s <0.05 %5.1f%%  <0.25 %5.1f%%  %.2f s\n", id.c_str(),
+                       mapping::to_string(deformations[d]).c_str(),
+                       mapping::to_string(methods[m]).c_str(), 100 * curve[5], 100 * curve[25],
+                       map.seconds);
+      }
+    }
+  }
+  core::Json real = core::Json::array();
+  std::vector<std::vector<double>> landmark_mm(methods.size());
+  if (args.real_pairs) {
+    for (const auto& [ida, idb] : kRealPairs) {
+      const auto oa = library.get(ida), ob = library.get(idb);
+      const mapping::Surface a = mapping::prepare_surface(*oa->mesh, ida, {});
+      const mapping::Surface b = mapping::prepare_surface(*ob->mesh, idb, {});
+      const auto la = mapping::load_landmarks(oa->directory / "landmarks.json");
+      const auto lb = mapping::load_landmarks(ob->directory / "landmarks.json");
+      for (std::size_t m = 0; m < methods.size(); ++m) {
+        mapping::CorrespondenceOptions options;
+        options.method = methods[m];
+        options.seed = args.seed;
+        const mapping::SurfaceMap map = mapping::compute_correspondence(a, b, options);
+        const auto errors = mapping::landmark_errors(map, a.mesh, b.mesh, la, lb);
+        core::Json r;
+        r["source"] = ida;
+        r["target"] = idb;
+        r["method"] = mapping::to_string(methods[m]);
+        r["seconds"] = map.seconds;
+        core::Json e = core::Json::object();
+        double sum = 0.0;
+        for (const auto& [name, err] : errors) {
+          e[name] = err * 1000.0;
+          sum += err * 1000.0;
+          landmark_mm[m].push_back(err * 1000.0);
+        }
+        r["landmark_error_mm"] = e;
+        r["mean_landmark_error_mm"] = errors.empty() ? 0.0 : sum / errors.size();
+        real.push_back(r);
+        progress.update(++done, ida + " -> " + idb);
+        if (!progress.enabled())
+          std::fprintf(stderr, "%s -> %s %-9s mean landmark error %.1f mm  %.2f s\n", ida.c_str(),
+                       idb.c_str(), mapping::to_string(methods[m]).c_str(),
+                       errors.empty() ? 0.0 : sum / errors.size(), map.seconds);
+      }
+    }
+  }
+  progress.finish();
+  core::Json summary = core::Json::array();
+  std::printf("%-10s %10s %10s %12s %12s %12s %14s\n", "method", "<0.05", "<0.25", "median [s]",
+              "max [s]", "median cpu", "landmarks [mm]");
+  for (std::size_t m = 0; m < methods.size(); ++m) {
+    const std::vector<double> curve = mapping::error_curve(all_errors[m], thresholds);
+    const double max_s =
+        seconds[m].empty() ? 0.0 : *std::max_element(seconds[m].begin(), seconds[m].end());
+    const double lm = landmark_mm[m].empty()
+                          ? 0.0
+                          : std::accumulate(landmark_mm[m].begin(), landmark_mm[m].end(), 0.0) /
+                                landmark_mm[m].size();
+    core::Json s;
+    s["method"] = mapping::to_string(methods[m]);
+    s["points"] = all_errors[m].size();
+    s["under_0.05"] = curve[5];
+    s["under_0.25"] = curve[25];
+    s["curve"] = curve;
+    s["median_seconds"] = median(seconds[m]);
+    s["median_cpu_seconds"] = median(cpu[m]);
+    s["max_seconds"] = max_s;
+    s["mean_landmark_error_mm"] = lm;
+    summary.push_back(s);
+    std::printf("%-10s %9.1f%% %9.1f%% %12.2f %12.2f %12.2f %14.1f\n",
+                mapping::to_string(methods[m]).c_str(), 100 * curve[5], 100 * curve[25],
+                median(seconds[m]), max_s, median(cpu[m]), lm);
+  }
+  core::Json report;
+  report["thresholds"] = thresholds;
+  report["samples_per_pair"] = args.samples;
+  report["seed"] = args.seed;
+  report["default_method"] = mapping::to_string(mapping::default_correspondence_method());
+  report["summary"] = summary;
+  report["deformation_pairs"] = per_pair;
+  report["skipped_objects"] = skipped;
+  report["real_pairs"] = real;
+  write_report(args.report, "bench correspond", report);
+  return kExitOk;
+}
+
+}  // namespace
+
+void register_correspond(CLI::App& app, CommandBody& slot) {
+  auto args = std::make_shared<CorrespondArgs>();
+  CLI::App* cmd = add_command(app, "correspond",
+                              "Surface correspondence between two meshes (vertex map A -> B)", slot,
+                              [args]() { return run_correspond(*args); });
+  cmd->add_option("a", args->a, "Source mesh (PLY, OBJ, STL, ...)")->required();
+  cmd->add_option("b", args->b, "Target mesh")->required();
+  cmd->add_option("-o,--output", args->output, "Map file (JSON)")->required();
+  cmd->add_option("--method", args->method,
+                  "intrinsic or extrinsic (default: " +
+                      mapping::to_string(mapping::default_correspondence_method()) + ")");
+  cmd->add_option("--report", args->report, "Write a JSON report");
+  cmd->add_option("--seed", args->seed, "Seed of the sampling")->capture_default_str();
+  cmd->add_flag("--require-genus-zero", args->require_genus_zero,
+                "Reject surfaces of genus other than zero");
+}
+
+void register_map(CLI::App& app, CommandBody& slot) {
+  auto args = std::make_shared<MapArgs>();
+  CLI::App* cmd = add_command(
+      app, "map",
+      "Map a strategy graph to new objects: labelled frames by label, contact frames through a "
+      "surface correspondence",
+      slot, [args]() { return run_map(*args); });
+  cmd->add_option("graph", args->graph, "Strategy graph")->required();
+  cmd->add_option("--object", args->objects, "OLD=NEW object ids (e.g. 031_spoon=033_spatula)")
+      ->required();
+  cmd->add_option("-o,--output", args->output, "Mapped strategy graph")->required();
+  cmd->add_option("--report", args->report, "Write a JSON report");
+  cmd->add_option("--method", args->method, "Correspondence method: intrinsic or extrinsic");
+  cmd->add_option("--seed", args->seed, "Seed of the correspondence")->capture_default_str();
+  cmd->add_option("--datasets", args->datasets, "datasets folder (default: the nearest one)");
+  cmd->add_flag("--drop-missing-labels", args->drop_missing_labels,
+                "Drop constraints on labels the new object lacks (default: an error)");
+}
+
+void register_bench_correspond(CLI::App& bench, CommandBody& slot) {
+  auto args = std::make_shared<BenchArgs>();
+  CLI::App* cmd = add_command(
+      bench, "correspond",
+      "Surface correspondence on deformed copies of the YCB meshes (Princeton curve) and "
+      "landmark transfer between real pairs",
+      slot, [args]() { return run_bench_correspond(*args); });
+  cmd->add_option("--methods,--method", args->methods, "intrinsic and/or extrinsic")
+      ->capture_default_str();
+  cmd->add_option("--objects", args->objects, "Object ids (default: every YCB object)");
+  cmd->add_option("--deformations", args->deformations, "scale, bend, remesh")
+      ->capture_default_str();
+  cmd->add_option("--samples", args->samples, "Evaluated source vertices per pair")
+      ->capture_default_str();
+  cmd->add_option("--report", args->report, "Write a JSON report");
+  cmd->add_option("--seed", args->seed, "Seed of deformations and sampling")->capture_default_str();
+  cmd->add_option("--datasets", args->datasets, "datasets folder (default: the nearest one)");
+  cmd->add_flag("!--no-real-pairs", args->real_pairs, "Skip the landmark evaluation");
+}
+
 }  // namespace dexpbd::app
