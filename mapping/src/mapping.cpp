@@ -1,2 +1,0 @@
-// dexpbd_mapping: scaffolding; replaced by the library's sources as they land.
-namespace dexpbd::mapping {}
