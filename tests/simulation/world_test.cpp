@@ -12,32 +12,14 @@
 #include "dexpbd/core/kinematics.hpp"
 #include "dexpbd/core/robot_loader.hpp"
 #include "dexpbd/core/se3.hpp"
+#include "sim_objects.hpp"
 
 namespace dexpbd::simulation {
 namespace {
 
 const std::filesystem::path kDatasets = DEXPBD_DATASETS_DIR;
 
-// A cube object of side s [m] and mass m [kg] (uniform density), its origin at the centre.
-std::shared_ptr<const core::ObjectModel> cube_object(double s, double m) {
-  auto mesh = std::make_shared<core::TriangleMesh>();
-  for (int i = 0; i < 8; ++i) {
-    mesh->vertices.emplace_back((i & 1 ? 0.5 : -0.5) * s, (i & 2 ? 0.5 : -0.5) * s,
-                                (i & 4 ? 0.5 : -0.5) * s);
-  }
-  const int f[12][3] = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4},
-                        {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
-  for (const auto& t : f) mesh->faces.emplace_back(t[0], t[1], t[2]);
-  auto o = std::make_shared<core::ObjectModel>();
-  o->id = "cube";
-  o->name = "cube";
-  o->mesh = mesh;
-  o->convex_pieces = {mesh};
-  o->mass = m;
-  o->inertia_Com = Eigen::Matrix3d::Identity() * (m * s * s / 6.0);
-  o->friction = 0.6;
-  return o;
-}
+using testing::cube_object;
 
 double rotation_error(const Eigen::Matrix3d& A, const Eigen::Matrix3d& B) {
   return Eigen::AngleAxisd(A.transpose() * B).angle();
