@@ -13,6 +13,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "../planning/graph_builders.hpp"
 #include "dexpbd/constraints/strategy_graph.hpp"
 #include "dexpbd/core/object.hpp"
 #include "dexpbd/core/robot_loader.hpp"
@@ -31,6 +32,8 @@ using dexpbd::constraints::SphereRegion;
 using dexpbd::constraints::StrategyGraph;
 using dexpbd::constraints::TaskConstraint;
 
+using dexpbd::testing::cube;
+using dexpbd::testing::pose_tc;
 inline const fs::path kDatasets = DEXPBD_DATASETS_DIR;
 inline const fs::path kScene = kDatasets / "scenes/table_three_objects.json";
 constexpr int kSpoonConstraint = 4;
@@ -40,21 +43,6 @@ inline FrameRef wrist() {
 }
 inline FrameRef object_frame(const std::string& object) {
   return FrameRef{FrameRef::Kind::kObject, object, "com", Eigen::Isometry3d::Identity(), false};
-}
-inline TaskConstraint pose_tc(int id, PoseQuantity q, const FrameRef& a, const FrameRef& b,
-                              const constraints::Region& region) {
-  PoseConstraint p;
-  p.quantity = q;
-  p.a = a;
-  p.b = b;
-  p.region = region;
-  TaskConstraint t;
-  t.id = id;
-  t.value = p;
-  return t;
-}
-inline BoxRegion cube(const Eigen::Vector3d& c, double half) {
-  return BoxRegion(c, Eigen::Matrix3d::Identity(), Eigen::Vector3d::Constant(half));
 }
 
 struct World {

@@ -22,6 +22,7 @@
 #include "dexpbd/core/robot_loader.hpp"
 #include "dexpbd/core/scene.hpp"
 #include "dexpbd/core/se3.hpp"
+#include "graph_builders.hpp"
 
 namespace dexpbd::planning {
 namespace {
@@ -38,6 +39,8 @@ using constraints::TaskConstraint;
 using Clock = std::chrono::steady_clock;
 
 const fs::path kDatasets = DEXPBD_DATASETS_DIR;
+using testing::cube;
+using testing::pose_tc;
 
 FrameRef hand_frame(const std::string& frame) {
   return FrameRef{FrameRef::Kind::kHand, "right", frame, Eigen::Isometry3d::Identity(), false};
@@ -46,18 +49,6 @@ FrameRef object_frame(const std::string& object, const std::string& label) {
   return FrameRef{FrameRef::Kind::kObject, object, label, Eigen::Isometry3d::Identity(), false};
 }
 
-TaskConstraint pose_tc(int id, PoseQuantity quantity, const FrameRef& a, const FrameRef& b,
-                       const constraints::Region& region) {
-  PoseConstraint p;
-  p.quantity = quantity;
-  p.a = a;
-  p.b = b;
-  p.region = region;
-  TaskConstraint t;
-  t.id = id;
-  t.value = p;
-  return t;
-}
 TaskConstraint contact_tc(int id, const std::string& a, const std::string& b) {
   ContactConstraint c;
   c.a = a;
@@ -68,9 +59,6 @@ TaskConstraint contact_tc(int id, const std::string& a, const std::string& b) {
   t.id = id;
   t.value = c;
   return t;
-}
-BoxRegion cube(const Eigen::Vector3d& center, double half) {
-  return BoxRegion(center, Eigen::Matrix3d::Identity(), Eigen::Vector3d::Constant(half));
 }
 
 const PoseConstraint& pose_of(const StrategyGraph& g, int id) {
