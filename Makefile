@@ -19,40 +19,28 @@ configure: deps $(BUILD)/CMakeCache.txt
 build: configure
 	cmake --build $(BUILD) -j $(JOBS)
 
-# Main job: the pipeline as far as it is built. Capture: six spoon-lift demonstrations recorded
-# by the simulated rig (raw device logs + ground truth), imported into synchronised
-# demonstrations with contacts, and the real DexMV recording imported. Learning: the spoon-lift
-# strategy graph (segments, frames, constraints in four region types), relaxed for the
-# bimanual Allegro robot (workspace comparison per finger), summarised and drawn (DOT; SVG when
-# graphviz is installed). Planning: the reach and the press of the learned graph, planned with
-# the right wrist's box constraints relative to the spoon and the contacts (the whole graph is
-# over-specialised, docs/strategy_planning.md), checked independently. Execution: the plan timed
-# (jerk-limited) and run in Bullet, the graph's constraints validated on the simulated run (the
-# spoon does not tip in physics yet: reported, not hidden). Generalisation: training and
-# held-out test problems for the spoon (dexpbd generalize runs longer than a demo; see
-# docs/generalization.md). World model: describe
-# the default robot and the bundled scene, solve a collision-free bimanual pre-grasp with
-# multi-frame IK (both palms above the bottle and the spoon), and check the result for
-# collisions and clearances. Outputs and reports land in $(WORK)/.
+# Main job: the whole pipeline on the bundled data, `dexpbd run --task spoon-lift` (docs/run.md):
+# six spoon-lift demonstrations synthesised by the simulated rig (raw device logs) -> imported
+# and synchronised -> strategy graph learned -> relaxed for the bimanual KUKA + Allegro robot ->
+# training and held-out test problems -> generalised (a short evolutionary search; the whole
+# search runs longer, docs/generalization.md) -> planned (CBiRRT) -> executed in Bullet and
+# validated -> the HTML report $(WORK)/report.html (docs/report.md). Stages whose inputs did not
+# change are kept on a second `make demo`. A run whose stages ran but some failed (exit 1, e.g.
+# validation in physics) is reported, not hidden; bad input (exit 2) stops the demo. Then: the
+# real DexMV hand+object recording imported, a demonstration exported as an MRPT rawlog, and the
+# world model (the default robot and a scene described, a collision-free bimanual pre-grasp
+# solved with multi-frame IK and checked). Outputs and reports land in $(WORK)/.
+DEMO_RUN_OPTIONS ?= --train 2 --holdout 2 --generalize-iterations 1 --generalize-population 2
+
 demo: build
 	@mkdir -p $(WORK)
-	$(DEXPBD) synth --task spoon-lift --demos 6 --seed 1 -o $(WORK)/raw --report $(WORK)/synth_report.json
-	$(DEXPBD) import $(WORK)/raw/* -o $(WORK)/demos --report $(WORK)/import_report.json
+	@$(DEXPBD) run --task spoon-lift -o $(WORK) --seed 1 $(DEMO_RUN_OPTIONS) \
+	  --report $(WORK)/run_report.json; rc=$$?; \
+	  if [ $$rc -eq 1 ]; then echo "demo: some stages failed (see the table above and $(WORK)/report.html)"; \
+	  elif [ $$rc -ne 0 ]; then exit $$rc; fi
 	$(DEXPBD) import datasets/demos/dexmv_relocate_mustard -o $(WORK)/dexmv \
 	  --report $(WORK)/import_dexmv_report.json
 	$(DEXPBD) rawlog export $(WORK)/demos/spoon-lift_000.json -o $(WORK)/spoon-lift_000.rawlog
-	$(DEXPBD) learn $(WORK)/demos -o $(WORK)/strategy.json --report $(WORK)/learn_report.json
-	$(DEXPBD) relax $(WORK)/strategy.json -o $(WORK)/relaxed.json --report $(WORK)/relax_report.json
-	$(DEXPBD) show $(WORK)/relaxed.json --dot $(WORK)/relaxed.dot --report $(WORK)/show_report.json
-	$(DEXPBD) plan $(WORK)/relaxed.json --scene datasets/scenes/spoon_lift_synth.json \
-	  --select '^contact|^(position|orientation)\(right/wrist, spoon/com\)/box' --last-arc 1 \
-	  -o $(WORK)/plan.json --report $(WORK)/plan_report.json
-	$(DEXPBD) execute $(WORK)/plan.json --graph $(WORK)/relaxed.json \
-	  --scene datasets/scenes/spoon_lift_synth.json --max-attempts 1 --record-every 10 \
-	  -o $(WORK)/run --report $(WORK)/execute_report.json \
-	  || echo "demo: the executed plan failed validation in physics (see $(WORK)/execute_report.json)"
-	$(DEXPBD) problems --task spoon-lift --count 4 --seed 1 -o $(WORK)/train.json \
-	  --holdout 4 --holdout-output $(WORK)/held.json --report $(WORK)/problems_report.json
 	$(DEXPBD) info datasets/robots/bimanual_lwr4_allegro.json --report $(WORK)/robot_info.json
 	$(DEXPBD) info datasets/scenes/table_three_objects.json --report $(WORK)/scene_info.json
 	$(DEXPBD) ik datasets/scenes/table_three_objects.json \
@@ -60,7 +48,7 @@ demo: build
 	  -o $(WORK)/pregrasp_q.json --report $(WORK)/ik_report.json
 	$(DEXPBD) check datasets/scenes/table_three_objects.json --config $(WORK)/pregrasp_q.json \
 	  --fail-on-collision --report $(WORK)/check_report.json
-	@echo "demo: reports written to $(WORK)/"
+	@echo "demo: reports written to $(WORK)/; open $(WORK)/report.html"
 
 test: build
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)

@@ -1,4 +1,5 @@
 add_library(dexpbd_app STATIC
+  src/cli.cpp
   src/cli_util.cpp
   src/world_loading.cpp
   src/cmd_info.cpp
@@ -16,6 +17,8 @@ add_library(dexpbd_app STATIC
   src/cmd_map.cpp
   src/cmd_execute.cpp
   src/cmd_generalize.cpp
+  src/cmd_run.cpp
+  src/cmd_report.cpp
 )
 add_library(dexpbd::app ALIAS dexpbd_app)
 target_include_directories(dexpbd_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
@@ -28,3 +31,5 @@ add_executable(dexpbd src/main.cpp)
 target_link_libraries(dexpbd PRIVATE dexpbd::app)
 target_compile_definitions(dexpbd PRIVATE DEXPBD_VERSION="${PROJECT_VERSION}")
 dexpbd_warnings(dexpbd)
+
+include(${CMAKE_CURRENT_SOURCE_DIR}/report/report.cmake)

@@ -21,6 +21,8 @@ PACKAGES=(
   libopenmpi-dev openmpi-bin  # generalize --mpi (optional at configure time)
   graphviz                 # dexpbd show --dot renders the strategy graph to SVG
   python3 python3-jsonschema  # tests check written graphs against docs/*.schema.json
+  nodejs npm                # dexpbd report: the front end is vendored from npm at build time
+  chromium chromium-driver  # tests/report: the browser test (headless Chromium)
 )
 
 missing=()

@@ -29,6 +29,7 @@ dexpbd_test(core/collision_test)
 dexpbd_test(core/rosenbrock_test)
 dexpbd_test(apps/cli_test)
 dexpbd_test(apps/learn_cli_test)
+dexpbd_test(apps/run_cli_test)
 dexpbd_test(capture/demonstration_test)
 dexpbd_test(capture/resample_test)
 dexpbd_test(capture/devices_test)
@@ -56,3 +57,8 @@ dexpbd_test(planning/trajectory_test dexpbd::planning)
 include(${CMAKE_CURRENT_SOURCE_DIR}/mapping/tests.cmake)
 include(${CMAKE_CURRENT_SOURCE_DIR}/simulation/tests.cmake)
 include(${CMAKE_CURRENT_SOURCE_DIR}/generalize/tests.cmake)
+include(${CMAKE_CURRENT_SOURCE_DIR}/report/tests.cmake)
+# The command reference (docs/reference/) is generated from the CLI's --help: fails when stale.
+add_test(NAME cli_reference_up_to_date
+  COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/gen-cli-reference.sh --check $<TARGET_FILE:dexpbd>
+          ${PROJECT_SOURCE_DIR}/docs/reference)

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <functional>
 #include <string>
+#include <vector>
 
 #include "dexpbd/core/json_io.hpp"
 
@@ -13,6 +14,11 @@ namespace dexpbd::app {
 
 /// A registered subcommand's body; returns the process exit code.
 using CommandBody = std::function<int()>;
+
+/// Parses a whole dexpbd command line (args[0] is the program name), runs the subcommand and
+/// returns its exit code; input errors are printed and give kExitBadInput. main() and the
+/// stages of `dexpbd run` go through it.
+int run_command_line(const std::vector<std::string>& args);
 
 /// Adds a subcommand; its callback stores the body to run after parsing.
 CLI::App* add_command(CLI::App& app, const std::string& name, const std::string& description,
@@ -35,6 +41,9 @@ void register_correspond(CLI::App& app, CommandBody& slot);
 void register_execute(CLI::App& app, CommandBody& slot);
 void register_problems(CLI::App& app, CommandBody& slot);
 void register_generalize(CLI::App& app, CommandBody& slot);
+// The whole pipeline (cmd_run.cpp) and its HTML report (cmd_report.cpp).
+void register_run(CLI::App& app, CommandBody& slot);
+void register_report(CLI::App& app, CommandBody& slot);
 /// `dexpbd bench correspond` (cmd_map.cpp), added under the `bench` subcommand.
 void register_bench_correspond(CLI::App& bench, CommandBody& slot);
 
