@@ -25,8 +25,19 @@ PACKAGES=(
   chromium chromium-driver  # tests/report: the browser test (headless Chromium)
 )
 
+# A package whose command another package already provides counts as present: NodeSource's
+# nodejs (installed on some machines instead of Debian's) bundles npm and conflicts with
+# Debian's npm package.
+provided_by_command() {
+  case "$1" in
+    npm) command -v npm >/dev/null 2>&1 ;;
+    *) return 1 ;;
+  esac
+}
+
 missing=()
 for p in "${PACKAGES[@]}"; do
+  if provided_by_command "$p"; then continue; fi
   if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
     missing+=("$p")
   fi
