@@ -530,10 +530,13 @@ ConeCutRegion fit_cone_cut(std::span<const Vector3d> points, const RegionFitOpti
   const Vector3d apex = c.origin + best_R * fit.apex;
   const Vector3d axis = best_R.col(2);
   const double angle = std::atan(fit.tan);
+  // Growing moves the apex back along the axis too: a point that rounding put behind the apex
+  // (a fit through few points, one of them at the apex) is never inside a cone grown only in
+  // angle and length, and the inflation would never end.
   return inflate_to_contain(
       points, ConeCutRegion(apex, axis, angle, fit.near, fit.far), c.scale, [&](double d) {
-        return ConeCutRegion(apex, axis, std::min(angle + d / fit.far, 0.5 * kPi - 1e-9),
-                             std::max(0.0, fit.near - d), fit.far + d);
+        return ConeCutRegion(apex - d * axis, axis, std::min(angle + d / fit.far, 0.5 * kPi - 1e-9),
+                             std::max(0.0, fit.near - d), fit.far + 2.0 * d);
       });
 }
 

@@ -593,6 +593,39 @@ TEST(RegionFit, DegenerateSetsGiveValidSmallRegions) {
   EXPECT_NEAR(flat.half_extents().minCoeff(), options.min_thickness, 1e-9);
 }
 
+// Fits through two or three points a fraction of a millimetre apart (what a learned constraint
+// sees with two demonstrations): every fit ends and contains its points. A cone cut fitted
+// through such points has one of them at its apex; before the apex moved back while growing,
+// rounding could put that point behind it and the growing never ended (a non-finite cone).
+TEST(RegionFit, TinyFewPointSetsAlwaysFitAndContain) {
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  RegionFitOptions options;  // the defaults learn uses
+  int fitted = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    const Vector3d a(0.5 * u(rng), 0.5 * u(rng), 0.5 * u(rng));
+    const double size = std::pow(10.0, -5.0 + 3.0 * (0.5 + 0.5 * u(rng)));  // 10 um .. 10 mm
+    std::vector<Vector3d> pts = {a, a + size * Vector3d(u(rng), u(rng), u(rng))};
+    if (trial % 2 == 1) pts.push_back(a + size * Vector3d(u(rng), u(rng), u(rng)));
+    for (const RegionType type :
+         {RegionType::kBox, RegionType::kSphere, RegionType::kCylinder, RegionType::kConeCut}) {
+      const Region r = fit_region(type, pts, options);
+      ASSERT_TRUE(contains_all(r, pts)) << "trial " << trial << " " << to_string(type);
+      ASSERT_TRUE(std::isfinite(r.volume())) << "trial " << trial << " " << to_string(type);
+      ++fitted;
+    }
+  }
+  EXPECT_EQ(fitted, 1200);
+  // The two points of the learned constraint (two spoon-lift demonstrations, seed 1) whose cone
+  // cut never ended growing: 0.5 mm apart, y = +-2.8e-17.
+  const std::vector<Vector3d> learned = {
+      Vector3d(0.088946512935646205, 2.7755575615628914e-17, 0.0087974172466800393),
+      Vector3d(0.089119570271488757, -2.7755575615628914e-17, 0.0083109371248362152)};
+  const ConeCutRegion cone = fit_cone_cut(learned, options);
+  EXPECT_TRUE(contains_all(Region(cone), learned));
+  EXPECT_TRUE(std::isfinite(cone.volume()));
+}
+
 TEST(RegionFit, BadInputThrows) {
   const std::vector<Vector3d> none;
   EXPECT_THROW(fit_box(none), InputError);

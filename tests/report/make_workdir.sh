@@ -22,8 +22,7 @@ run() {
     return "$rc"
   }
 }
-# Two demonstrations make learn's cone-cut fit abort on a non-finite parameter (a learning bug
-# reported separately), so the fixture records three.
+# Three demonstrations: few enough to stay short, enough for the plan below.
 run synth --task spoon-lift --demos 3 --seed 1 -o "$W/raw" --report "$W/synth_report.json" \
   --datasets "$DATASETS"
 run import "$W"/raw/* -o "$W/demos" --report "$W/import_report.json" --datasets "$DATASETS"
