@@ -123,6 +123,7 @@ struct GeneralizeArgs {
   bool mpi = false;
   int threads = 0;
   int population = 4;
+  std::string selection = "walk";
   int max_iterations = 200;
   int stall = 20;
   double time_limit = 4 * 3600.0;
@@ -234,6 +235,8 @@ int run_generalize(const GeneralizeArgs& args) {
 
   generalize::SearchOptions so;
   so.population = args.population;
+  so.selection =
+      args.selection == "plus" ? generalize::Selection::plus : generalize::Selection::walk;
   so.max_iterations = args.max_iterations;
   so.stall_iterations = args.stall;
   so.time_limit = args.time_limit;
@@ -396,6 +399,7 @@ int run_generalize(const GeneralizeArgs& args) {
   report["evaluations_per_s"] = result.wall_time > 0 ? result.evaluations / result.wall_time : 0.0;
   report["time_limited_outcomes"] = result.time_limited_outcomes;
   report["options"] = {{"population", so.population},
+                       {"selection", args.selection},
                        {"max_iterations", so.max_iterations},
                        {"stall_iterations", so.stall_iterations},
                        {"time_limit_s", so.time_limit},
@@ -467,6 +471,11 @@ void register_generalize(CLI::App& app, CommandBody& slot) {
                   "Search over the constraints whose name matches (others are left out)");
   cmd->add_option("--active", args->active, "Search over the ids of this {\"active\"} file");
   cmd->add_option("--population", args->population, "States per iteration")->capture_default_str();
+  cmd->add_option("--selection", args->selection,
+                  "walk: every state moves to its mutant, the best is kept aside (the seed's); "
+                  "plus: the best states of parents and children survive")
+      ->check(CLI::IsMember({"walk", "plus"}))
+      ->capture_default_str();
   cmd->add_option("--max-iterations", args->max_iterations, "Iteration limit")
       ->capture_default_str();
   cmd->add_option("--stall", args->stall, "Stop when the best has not changed this long")

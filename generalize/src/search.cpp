@@ -295,6 +295,7 @@ core::Json options_fingerprint(const std::vector<int>& candidates, int problem_c
           {"problems", problem_count},
           {"seed", o.seed},
           {"population", o.population},
+          {"selection", o.selection == Selection::walk ? "walk" : "plus"},
           {"clear_bits", o.clear_bits},
           {"set_bits", o.set_bits},
           {"weights", {o.weights.bits, o.weights.subgoal, o.weights.success}}};
@@ -333,7 +334,7 @@ SearchData read_checkpoint(const std::vector<int>& candidates, int problem_count
       options_fingerprint(candidates, problem_count, o))
     throw InputError(file + ": fingerprint",
                      "the checkpoint was written by a search with other candidates, problems, "
-                     "seed, population, mutation sizes or weights");
+                     "seed, population, selection, mutation sizes or weights");
   const int n = static_cast<int>(candidates.size());
   SearchData d;
   d.iteration = require_field(j, "iteration", file).get<int>();
@@ -445,24 +446,29 @@ SearchResult run_search(const std::vector<int>& candidates, BatchRunner& runner,
       finish_state(c, n, o.weights);
     }
 
-    // (mu + lambda) selection of distinct states.
-    std::vector<EvaluatedState> pool = d.population;
-    pool.insert(pool.end(), children.begin(), children.end());
-    std::stable_sort(pool.begin(), pool.end(), better);
-    std::vector<EvaluatedState> next;
-    for (EvaluatedState& s : pool) {
-      if (static_cast<int>(next.size()) >= o.population) break;
-      bool seen = false;
-      for (const EvaluatedState& t : next) seen = seen || t.bits == s.bits;
-      if (!seen) next.push_back(std::move(s));
-    }
-    d.population = std::move(next);
-    if (d.population.front().bits != d.best.bits && better(d.population.front(), d.best)) {
-      d.best = d.population.front();
-      d.stall = 0;
+    const EvaluatedState* best_child = nullptr;
+    for (const EvaluatedState& c : children)
+      if (best_child == nullptr || better(c, *best_child)) best_child = &c;
+    const bool improved = best_child->bits != d.best.bits && better(*best_child, d.best);
+    if (improved) d.best = *best_child;
+    if (o.selection == Selection::walk) {
+      // Every state moves to its mutant (child k is the mutant of state k mod size).
+      d.population = std::move(children);
     } else {
-      ++d.stall;
+      // (mu + lambda) selection of distinct states.
+      std::vector<EvaluatedState> pool = d.population;
+      pool.insert(pool.end(), children.begin(), children.end());
+      std::stable_sort(pool.begin(), pool.end(), better);
+      std::vector<EvaluatedState> next;
+      for (EvaluatedState& s : pool) {
+        if (static_cast<int>(next.size()) >= o.population) break;
+        bool seen = false;
+        for (const EvaluatedState& t : next) seen = seen || t.bits == s.bits;
+        if (!seen) next.push_back(std::move(s));
+      }
+      d.population = std::move(next);
     }
+    d.stall = improved ? 0 : d.stall + 1;
     const double t = elapsed();
     IterationRecord rec{d.iteration,
                         d.best.objective,

@@ -24,8 +24,10 @@ namespace fs = std::filesystem;
 // `noise` (in failed runs).
 class SyntheticEvaluator final : public StateEvaluator {
  public:
-  SyntheticEvaluator(std::set<int> bad, int problems, double noise = 0.05)
-      : bad_(std::move(bad)), problems_(problems), noise_(noise) {}
+  // `joint`: the bad constraints are only inconsistent together: while any of them is active no
+  // subgoal is reached (one subgoal in all), so no single removal improves the objective.
+  SyntheticEvaluator(std::set<int> bad, int problems, double noise = 0.05, bool joint = false)
+      : bad_(std::move(bad)), problems_(problems), noise_(noise), joint_(joint) {}
   int problem_count() const override { return problems_; }
   ProblemOutcome evaluate(const std::vector<int>& active, int problem,
                           std::uint64_t seed) const override {
@@ -34,8 +36,8 @@ class SyntheticEvaluator final : public StateEvaluator {
     int bad_active = 0;
     for (int id : active) bad_active += bad_.count(id) ? 1 : 0;
     o.success = bad_active == 0;
-    o.subgoals_total = static_cast<int>(bad_.size());
-    o.subgoals_reached = o.subgoals_total - bad_active;
+    o.subgoals_total = joint_ ? 1 : static_cast<int>(bad_.size());
+    o.subgoals_reached = joint_ ? (o.success ? 1 : 0) : o.subgoals_total - bad_active;
     // Statistics depend on the seed a little (like a planner's), never on the thread.
     const int attempts = 100 + static_cast<int>(seed % 7) + problem;
     for (int id : active) {
@@ -50,6 +52,7 @@ class SyntheticEvaluator final : public StateEvaluator {
   std::set<int> bad_;
   int problems_;
   double noise_;
+  bool joint_;
 };
 
 std::vector<int> ids(int n) {
@@ -173,6 +176,31 @@ TEST(Search, FindsTheInconsistentConstraintsAndStops) {
   // States are planned once: fewer planning runs than iterations x population x problems.
   EXPECT_LT(r.evaluations, static_cast<int>(r.history.size()) * 4 * 3);
   EXPECT_EQ(r.evaluations, eval.calls.load());
+}
+
+TEST(Search, WalkRemovesConstraintsThatAreOnlyInconsistentTogether) {
+  // Three constraints that must all go before anything plans: every single removal lowers the
+  // objective (one bit fewer, no subgoal gained). The seed's walk keeps removing along each
+  // state's own line and finds the 9-constraint solution; (mu + lambda) never accepts the first
+  // step and stalls at the initial state.
+  const std::vector<int> cand = ids(12);
+  const SyntheticEvaluator eval({cand[2], cand[5], cand[9]}, 2, 0.05, true);
+  const auto runner = make_thread_runner(eval, 2);
+  SearchOptions o;
+  o.population = 2;
+  o.seed = 3;
+  const SearchResult walk = run_search(cand, *runner, eval.problem_count(), o);
+  EXPECT_FALSE(walk.initial.all_success);
+  EXPECT_TRUE(walk.best.all_success);
+  EXPECT_EQ(walk.best.set_bits, 9);
+  EXPECT_FALSE(walk.best.bits[2] || walk.best.bits[5] || walk.best.bits[9]);
+  EXPECT_EQ(walk.stop_reason, "stall");
+
+  o.selection = Selection::plus;
+  const SearchResult plus = run_search(cand, *runner, eval.problem_count(), o);
+  EXPECT_FALSE(plus.best.all_success);
+  EXPECT_EQ(plus.best.bits, plus.initial.bits);
+  EXPECT_EQ(plus.stop_reason, "stall");
 }
 
 TEST(Search, StopsAtTheIterationLimitAndAtOptimum) {

@@ -74,8 +74,22 @@ struct ObjectiveWeights {
   double success = 1.0;
 };
 
+/// How the next population is formed from the current one and its children.
+enum class Selection {
+  /// The seed's scheme (section 7.1, Fig. 13): every state is replaced by its mutant, so a
+  /// failing state keeps losing constraints until it plans, and a planning one keeps gaining
+  /// them; the best state ever evaluated is kept aside (the result). Several constraints that
+  /// are only inconsistent together can be removed one after another although no single
+  /// removal improves the objective.
+  walk,
+  /// (mu + lambda): the best `population` distinct states of parents and children survive.
+  /// Never loses its best state but stalls when no single mutation improves the objective.
+  plus,
+};
+
 struct SearchOptions {
-  int population = 4;              ///< states kept per iteration (>= 1)
+  int population = 4;  ///< states kept per iteration (>= 1)
+  Selection selection = Selection::walk;
   int max_iterations = 200;        ///< iteration limit (>= 1)
   int stall_iterations = 20;       ///< stop when the best state has not changed this long
   double time_limit = 4 * 3600.0;  ///< [s] wall clock (checked between iterations)
