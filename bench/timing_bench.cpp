@@ -171,6 +171,11 @@ void BM_ChangeWhileRunning(benchmark::State& state) {
   times.report(state);
   state.counters["infeasible"] = infeasible;
   state.counters["worst_limit_ratio"] = worst;
+  // Quality: mean duration of the re-timed trajectories (prefix up to the switch included).
+  double duration = 0.0;
+  for (const Case& c : cases)
+    duration += retime(c.running, c.t, c.remaining, limits()).trajectory.duration();
+  state.counters["duration_s"] = duration / static_cast<double>(cases.size());
 }
 BENCHMARK(BM_ChangeWhileRunning)
     ->ArgNames({"replace"})

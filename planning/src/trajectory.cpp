@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <sstream>
 
@@ -72,56 +73,93 @@ struct Peaks {
   double v, a, j;
 };
 
-inline Peaks poly_peaks(double c1, double c2, double c3, double c4, double c5, double v_skip = 0.0,
-                        double a_skip = 0.0) {
-  // P'(s)  = c1 + 2c2 s + 3c3 s^2 + 4c4 s^3 + 5c5 s^4
-  // P''(s) = 2c2 + 6c3 s + 12c4 s^2 + 20c5 s^3
-  // P'''(s)= 6c3 + 24c4 s + 60c5 s^2
-  const auto vel = [&](double s) {
-    return c1 + s * (2 * c2 + s * (3 * c3 + s * (4 * c4 + s * 5 * c5)));
-  };
-  const auto acc = [&](double s) { return 2 * c2 + s * (6 * c3 + s * (12 * c4 + s * 20 * c5)); };
-  const auto jrk = [&](double s) { return 6 * c3 + s * (24 * c4 + s * 60 * c5); };
-  Peaks p;
-  // Jerk: quadratic, extremum at its vertex.
-  p.j = std::max(std::abs(jrk(0.0)), std::abs(jrk(1.0)));
-  if (c5 != 0.0) {
-    const double s = -c4 / (5.0 * c5);
-    if (s > 0.0 && s < 1.0) p.j = std::max(p.j, std::abs(jrk(s)));
+// P'(s)  = c1 + 2c2 s + 3c3 s^2 + 4c4 s^3 + 5c5 s^4
+// P''(s) = 2c2 + 6c3 s + 12c4 s^2 + 20c5 s^3
+// P'''(s)= 6c3 + 24c4 s + 60c5 s^2
+template <class V>
+struct QuinticT {
+  V c1, c2, c3, c4, c5;
+  V vel(double s) const { return c1 + s * (2 * c2 + s * (3 * c3 + s * (4 * c4 + s * 5 * c5))); }
+  V acc(double s) const { return 2 * c2 + s * (6 * c3 + s * (12 * c4 + s * 20 * c5)); }
+  template <class S>
+  V jrk(S s) const {
+    return 6 * c3 + s * (24 * c4 + s * 60 * c5);
   }
-  // Bernstein coefficients bound |P'| and |P''| on [0, 1] (convex hull property). When a bound
-  // is reached at an end point that peak is exact; when it is below the caller's `*_skip` the
-  // exact value is not needed and the bound (conservative) is returned instead.
-  p.v = std::max(std::abs(c1), std::abs(vel(1.0)));
-  bool need_v = false;
+};
+using Quintic = QuinticT<double>;
+
+// Two dofs at once (GCC/Clang vector extension; element-wise IEEE operations, so the results
+// are bit-identical to the scalar code).
+typedef double Double2 __attribute__((vector_size(16)));
+typedef long long Mask2 __attribute__((vector_size(16)));
+
+// std::abs / std::max / selects for both types (max(a, b) = a < b ? b : a, as std::max).
+inline double abs_of(double x) { return std::abs(x); }
+inline Double2 abs_of(Double2 x) {
+  const Mask2 m = {0x7fffffffffffffffLL, 0x7fffffffffffffffLL};
+  return reinterpret_cast<Double2>(reinterpret_cast<Mask2>(x) & m);
+}
+inline double max_of(double a, double b) { return std::max(a, b); }
+inline Double2 max_of(Double2 a, Double2 b) { return a < b ? b : a; }
+inline double in_01(double s, double x) { return (s > 0.0) & (s < 1.0) ? x : 0.0; }
+inline Double2 in_01(Double2 s, Double2 x) {
+  const Double2 zero = {0.0, 0.0};
+  return (s > 0.0) & (s < 1.0) ? x : zero;
+}
+inline double above(double x, double y, double value) { return x > y ? value : 0.0; }
+inline Double2 above(Double2 x, Double2 y, Double2 value) {
+  const Double2 zero = {0.0, 0.0};
+  return x > y ? value : zero;
+}
+
+// Cheap part of the peaks: the exact |jerk| peak (a quadratic, extremum at its vertex), the
+// end-point values of |P'| and |P''| (exact lower bounds of their peaks) and upper bounds of
+// those peaks from the Bernstein coefficients (convex hull property). Branch-free.
+template <class V>
+struct PeakBoundsT {
+  V j;            // exact jerk peak
+  V v_end, v_up;  // the velocity peak is in [v_end, v_up]
+  V a_end, a_up;  // the acceleration peak is in [a_end, a_up]
+};
+
+template <class V>
+inline PeakBoundsT<V> peak_bounds(const QuinticT<V>& p) {
+  PeakBoundsT<V> b;
+  const V s = -p.c4 / (5.0 * p.c5);  // jerk vertex (NaN or +-inf when c5 == 0)
+  const V jv = in_01(s, abs_of(p.jrk(s)));
+  b.j = max_of(max_of(abs_of(p.jrk(0.0)), abs_of(p.jrk(1.0))), jv);
+  b.v_end = max_of(abs_of(p.c1), abs_of(p.vel(1.0)));
   {
-    const double e0 = c1, e1 = 2 * c2, e2 = 3 * c3, e3 = 4 * c4;
-    const double b1 = e0 + 0.25 * e1, b2 = e0 + 0.5 * e1 + e2 / 6.0,
-                 b3 = e0 + 0.75 * e1 + 0.5 * e2 + 0.25 * e3;
-    const double bound = std::max({p.v, std::abs(b1), std::abs(b2), std::abs(b3)});
-    if (bound > p.v) {
-      if (bound <= v_skip) {
-        p.v = bound;
-      } else {
-        need_v = true;
-      }
-    }
+    const V e0 = p.c1, e1 = 2 * p.c2, e2 = 3 * p.c3, e3 = 4 * p.c4;
+    const V b1 = e0 + 0.25 * e1, b2 = e0 + 0.5 * e1 + e2 / 6.0,
+            b3 = e0 + 0.75 * e1 + 0.5 * e2 + 0.25 * e3;
+    b.v_up = max_of(max_of(b.v_end, abs_of(b1)), max_of(abs_of(b2), abs_of(b3)));
   }
-  const double a0 = acc(0.0), a1 = acc(1.0);
-  p.a = std::max(std::abs(a0), std::abs(a1));
-  if (!need_v) {
-    const double e0 = 2 * c2, e1 = 6 * c3, e2 = 12 * c4;
-    const double bound =
-        std::max({p.a, std::abs(e0 + e1 / 3.0), std::abs(e0 + 2.0 * e1 / 3.0 + e2 / 3.0)});
-    if (bound <= p.a) return p;
-    if (bound <= a_skip) {
-      p.a = bound;
-      return p;
-    }
+  b.a_end = max_of(abs_of(p.acc(0.0)), abs_of(p.acc(1.0)));
+  {
+    const V e0 = 2 * p.c2, e1 = 6 * p.c3, e2 = 12 * p.c4;
+    b.a_up = max_of(b.a_end, max_of(abs_of(e0 + e1 / 3.0), abs_of(e0 + 2.0 * e1 / 3.0 + e2 / 3.0)));
   }
-  // Acceleration: cubic, extrema at the roots of the jerk.
+  return b;
+}
+
+// Normalised quintic Hermite coefficients c3, c4, c5 (s in [0, 1]) for displacement D, scaled
+// boundary velocities V = v T and accelerations A = a T^2.
+template <class V>
+inline void hermite5(V D, V V0, V V1, V A0, V A1, V& c3, V& c4, V& c5) {
+  c3 = 10 * D - 6 * V0 - 4 * V1 - 1.5 * A0 + 0.5 * A1;
+  c4 = -15 * D + 8 * V0 + 7 * V1 + 1.5 * A0 - A1;
+  c5 = 6 * D - 3 * V0 - 3 * V1 - 0.5 * A0 + 0.5 * A1;
+}
+
+// Exact |P''| peak (a cubic: its values at the ends and at the roots of the jerk) and, when
+// `with_velocity`, the exact |P'| peak (the quartic at the roots of the acceleration, found by
+// safeguarded Newton on the monotone pieces of the cubic). `a` / `v` enter as the end-point
+// values and leave as the peaks.
+inline void interior_peaks(const Quintic& p, bool with_velocity, double& a, double& v) {
+  const double a0 = p.acc(0.0), a1 = p.acc(1.0);
   double jr[2];
-  const int nj = quadratic_roots_01(60 * c5, 24 * c4, 6 * c3, jr);
+  const int nj = quadratic_roots_01(60 * p.c5, 24 * p.c4, 6 * p.c3, jr);
   double knots[4];
   double avals[4];
   int nk = 0;
@@ -129,37 +167,36 @@ inline Peaks poly_peaks(double c1, double c2, double c3, double c4, double c5, d
   avals[nk++] = a0;
   for (int i = 0; i < nj; ++i) {
     knots[nk] = jr[i];
-    avals[nk] = acc(jr[i]);
-    p.a = std::max(p.a, std::abs(avals[nk]));
+    avals[nk] = p.acc(jr[i]);
+    a = std::max(a, std::abs(avals[nk]));
     ++nk;
   }
   knots[nk] = 1.0;
   avals[nk++] = a1;
-  if (!need_v) return p;
-  // Velocity: quartic, extrema at the roots of the acceleration (monotone between knots).
+  if (!with_velocity) return;
   for (int i = 0; i + 1 < nk; ++i) {
     double lo = knots[i], hi = knots[i + 1];
-    double flo = avals[i], fhi = avals[i + 1];
+    const double flo = avals[i], fhi = avals[i + 1];
     if (flo == 0.0) {
-      p.v = std::max(p.v, std::abs(vel(lo)));
+      v = std::max(v, std::abs(p.vel(lo)));
       continue;
     }
     if ((flo > 0.0) == (fhi > 0.0)) continue;
     if (fhi == 0.0) {
-      p.v = std::max(p.v, std::abs(vel(hi)));
+      v = std::max(v, std::abs(p.vel(hi)));
       continue;
     }
     // Safeguarded Newton (bisection when Newton leaves the bracket).
     double s = 0.5 * (lo + hi);
     for (int it = 0; it < 40; ++it) {
-      const double f = acc(s);
+      const double f = p.acc(s);
       if (f == 0.0) break;
       if ((f > 0.0) == (flo > 0.0)) {
         lo = s;
       } else {
         hi = s;
       }
-      const double df = jrk(s);
+      const double df = p.jrk(s);
       double next = df != 0.0 ? s - f / df : 0.5 * (lo + hi);
       if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
       if (std::abs(next - s) <= 1e-10) {
@@ -168,18 +205,18 @@ inline Peaks poly_peaks(double c1, double c2, double c3, double c4, double c5, d
       }
       s = next;
     }
-    p.v = std::max(p.v, std::abs(vel(s)));
+    v = std::max(v, std::abs(p.vel(s)));
   }
-  return p;
 }
 
-// Normalised quintic Hermite coefficients c3, c4, c5 (s in [0, 1]) for displacement D, scaled
-// boundary velocities V = v T and accelerations A = a T^2.
-inline void hermite5(double D, double V0, double V1, double A0, double A1, double& c3, double& c4,
-                     double& c5) {
-  c3 = 10 * D - 6 * V0 - 4 * V1 - 1.5 * A0 + 0.5 * A1;
-  c4 = -15 * D + 8 * V0 + 7 * V1 + 1.5 * A0 - A1;
-  c5 = 6 * D - 3 * V0 - 3 * V1 - 0.5 * A0 + 0.5 * A1;
+// All three peaks exactly (check_trajectory_analytic).
+inline Peaks poly_peaks(double c1, double c2, double c3, double c4, double c5) {
+  const Quintic p{c1, c2, c3, c4, c5};
+  const PeakBoundsT<double> b = peak_bounds(p);
+  Peaks out{b.v_end, b.a_end, b.j};
+  const bool need_v = b.v_up > b.v_end;
+  if (need_v || b.a_up > b.a_end) interior_peaks(p, need_v, out.a, out.v);
+  return out;
 }
 
 // ---------------------------------------------------------------------------------------
@@ -243,17 +280,14 @@ class SplineSolver {
   SplineSolver(const TimingLimits& limits, const TimingOptions& options)
       : d_(static_cast<int>(limits.velocity.size())), options_(options) {
     inv_v_.resize(d_);
-    vlim_.resize(d_);
-    alim_.resize(d_);
     inv_a_.resize(d_);
     inv_j_.resize(d_);
     for (int j = 0; j < d_; ++j) {
       inv_v_[j] = 1.0 / limits.velocity[j];
-      vlim_[j] = limits.velocity[j];
-      alim_[j] = limits.acceleration[j];
       inv_a_[j] = 1.0 / limits.acceleration[j];
       inv_j_[j] = 1.0 / limits.jerk[j];
     }
+    scratch_.resize(static_cast<std::size_t>(5) * d_);
   }
 
   // Knots (row-major: knot, dof). `start_v` / `start_a` non-null: fixed start state.
@@ -272,10 +306,12 @@ class SplineSolver {
     v_.assign(static_cast<std::size_t>(n_) * d_, 0.0);
     a_.assign(static_cast<std::size_t>(n_) * d_, 0.0);
     T_.assign(std::max(0, n_ - 1), 0.0);
+    seg_.resize(static_cast<std::size_t>(std::max(0, n_ - 1)));
   }
 
-  // Optimises the durations; returns the worst lambda after the final step (<= 1: feasible).
-  double solve() {
+  // Optimises the durations. Returns the worst lambda of the result (<= 1: feasible); with a
+  // rest start it is only evaluated when `report_worst` (it is <= 1 by construction there).
+  double solve(bool report_worst = true) {
     if (n_ < 2) return 0.0;
     if (fixed_start_) {
       // Reference: the same knots timed from rest (always feasible); the fixed-start
@@ -284,7 +320,7 @@ class SplineSolver {
       std::fill(v0_.begin(), v0_.end(), 0.0);
       std::fill(a0_.begin(), a0_.end(), 0.0);
       fixed_start_ = false;
-      solve();
+      solve(false);
       fixed_start_ = true;
       v0_ = v0;
       a0_ = a0;
@@ -295,7 +331,8 @@ class SplineSolver {
     } else {
       init_durations();
     }
-    lambda_.assign(n_ - 1, 0.0);
+    const int segs = n_ - 1;
+    lambda_.assign(segs, 0.0);
     const double margin = 1.0 + std::max(0.0, options_.limit_margin);
     // Sweeps: T_k <- T_k lambda_k^gamma. With a rest start, durations x max lambda are
     // feasible (homogeneity), so each sweep yields a feasible candidate of total duration
@@ -303,53 +340,76 @@ class SplineSolver {
     // retried with half the step (gamma), so the result never gets worse than the start.
     double gamma = 1.0;
     double best_total = kInf, best_feasible_total = kInf;
+    bool have_best = false;
     best_T_.assign(T_.begin(), T_.end());
-    best_lambda_.assign(n_ - 1, 1.0);
+    best_lambda_.assign(segs, 1.0);
+    int first = 0;  // segment evaluated first: the tightest one of the previous sweep
     for (int it = 0; it < options_.max_iterations; ++it) {
       knot_states();
       double dev = 0.0, c = 0.0, total = 0.0;
-      for (int k = 0; k < n_ - 1; ++k) {
+      for (int k = 0; k < segs; ++k) total += T_[k];
+      // A sweep is undone when c * total >= best_total, and c, dev only grow with every
+      // segment evaluated: once that is certain (and the sweep can neither stop the loop on
+      // `tolerance` nor be the best feasible fixed-start candidate) the remaining segments
+      // cannot change the outcome and are not evaluated.
+      bool undone = false;
+      int tightest = first;
+      for (int i = 0; i < segs; ++i) {
+        const int k = i == 0 ? first : (i <= first ? i - 1 : i);
         lambda_[k] = segment_lambda(k);
         dev = std::max(dev, std::abs(lambda_[k] - 1.0));
+        if (lambda_[k] > c) tightest = k;
         c = std::max(c, lambda_[k]);
-        total += T_[k];
+        if (!(c * total < best_total) && dev >= options_.tolerance &&
+            (!fixed_start_ || c > 1.0 || total >= best_feasible_total)) {
+          undone = true;
+          break;
+        }
       }
-      if (fixed_start_ && c <= 1.0 && total < best_feasible_total) {
+      if (!undone && fixed_start_ && c <= 1.0 && total < best_feasible_total) {
         best_feasible_total = total;
         best_feasible_T_ = T_;
       }
-      {
-        if (c * total < best_total) {
-          best_total = c * total;
-          best_T_ = T_;
-          best_lambda_ = lambda_;
-          gamma = std::min(1.0, 1.5 * gamma);
-        } else {
-          T_ = best_T_;
-          lambda_ = best_lambda_;
-          gamma *= 0.5;
-          if (gamma < 1.0 / 64) break;
-        }
+      if (!undone && c * total < best_total) {
+        best_total = c * total;
+        best_T_ = T_;
+        best_lambda_ = lambda_;
+        have_best = true;
+        first = tightest;
+        gamma = std::min(1.0, 1.5 * gamma);
+      } else {
+        T_ = best_T_;
+        lambda_ = best_lambda_;
+        gamma *= 0.5;
+        if (gamma < 1.0 / 64) break;
       }
       if (dev < options_.tolerance) break;
-      for (int k = 0; k < n_ - 1; ++k) {
+      for (int k = 0; k < segs; ++k) {
         if (k == 0 && fixed_start_) continue;
-        T_[k] *= std::pow(std::clamp(lambda_[k], 0.25, 4.0), gamma);
+        const double l = std::clamp(lambda_[k], 0.25, 4.0);
+        T_[k] *= gamma == 1.0 ? l : std::pow(l, gamma);
         if (fixed_start_) T_[k] = std::clamp(T_[k], 0.5 * ref_T_[k], 4.0 * ref_T_[k]);
       }
       if (fixed_start_) search_first(false);
     }
     if (!fixed_start_) {
-      // Global scale of the best candidate: exact by homogeneity.
+      // Global scale of the best candidate: exact by homogeneity. Its lambdas are those of the
+      // sweep that produced it (the same durations give the same knot states).
       T_ = best_T_;
-      knot_states();
       double c = 0.0;
-      for (int k = 0; k < n_ - 1; ++k) c = std::max(c, segment_lambda(k));
+      if (have_best) {
+        for (int k = 0; k < segs; ++k) c = std::max(c, best_lambda_[k]);
+      } else {
+        knot_states();
+        for (int k = 0; k < segs; ++k) c = std::max(c, segment_lambda(k));
+      }
       c *= margin;
       for (double& t : T_) t *= c;
       knot_states();
       double worst = 0.0;
-      for (int k = 0; k < n_ - 1; ++k) worst = std::max(worst, segment_lambda(k));
+      if (report_worst) {
+        for (int k = 0; k < segs; ++k) worst = std::max(worst, segment_lambda(k));
+      }
       return worst;
     }
     // Fixed start state: not homogeneous in the first duration. Take the shortest feasible
@@ -360,22 +420,32 @@ class SplineSolver {
       T_ = best_T_;
     }
     double worst = kInf;
+    bool repaired = false;
     for (int round = 0; round < 60; ++round) {
       knot_states();
       worst = 0.0;
       double c = 0.0;
-      for (int k = 0; k < n_ - 1; ++k) {
+      for (int k = 0; k < segs; ++k) {
         lambda_[k] = segment_lambda(k);
         worst = std::max(worst, lambda_[k]);
         if (k > 0) c = std::max(c, lambda_[k]);
       }
-      if (worst <= 1.0) break;
+      if (worst <= 1.0) {
+        repaired = true;
+        break;
+      }
       // Segments after the first: one common stretch (they are homogeneous among themselves
       // up to the influence of the start state); the first: a search over its duration.
       if (c > 1.0) {
-        for (int k = 1; k < n_ - 1; ++k) T_[k] *= std::min(c * margin, 2.0);
+        for (int k = 1; k < segs; ++k) T_[k] *= std::min(c * margin, 2.0);
       }
       if (lambda_[0] > 1.0) search_first(true);
+    }
+    if (!repaired) {
+      // Out of rounds: the knot states and the reported ratio must match the final durations.
+      knot_states();
+      worst = 0.0;
+      for (int k = 0; k < segs; ++k) worst = std::max(worst, segment_lambda(k));
     }
     return worst;
   }
@@ -458,8 +528,19 @@ class SplineSolver {
   // Knot velocities and accelerations minimising sum_k int jerk^2 dt for the current
   // durations: per dof a block-tridiagonal SPD system in (v_k, a_k) of the interior knots; the
   // matrix depends on the durations only, so it is factorised once for all dofs.
-  void min_jerk_states() {
+  // Per segment: M = T^-5 S H S, S = diag(1, T, T^2, T, T^2), z = (D, v_k, a_k, v_k1, a_k1).
+  void segment_gram(int k) {
     const double* H = jerk_gram();
+    const double T = T_[k];
+    const double sc[5] = {1.0, T, T * T, T, T * T};
+    const double inv5 = 1.0 / (T * T * T * T * T);
+    double* M = seg_[k].m;
+    for (int r = 0; r < 5; ++r) {
+      for (int c = 0; c < 5; ++c) M[r * 5 + c] = H[r * 5 + c] * sc[r] * sc[c] * inv5;
+    }
+  }
+
+  void min_jerk_states() {
     const int m = n_ - 2;
     for (int j = 0; j < d_; ++j) {
       v_[j] = v0_[j];
@@ -468,17 +549,7 @@ class SplineSolver {
       a_[static_cast<std::size_t>(n_ - 1) * d_ + j] = 0.0;
     }
     if (m <= 0) return;
-    // Per segment: M = T^-5 S H S, S = diag(1, T, T^2, T, T^2), z = (D, v_k, a_k, v_k1, a_k1).
-    seg_.resize(static_cast<std::size_t>(n_ - 1));
-    for (int k = 0; k < n_ - 1; ++k) {
-      const double T = T_[k];
-      const double sc[5] = {1.0, T, T * T, T, T * T};
-      const double inv5 = 1.0 / (T * T * T * T * T);
-      double* M = seg_[k].m;
-      for (int r = 0; r < 5; ++r) {
-        for (int c = 0; c < 5; ++c) M[r * 5 + c] = H[r * 5 + c] * sc[r] * sc[c] * inv5;
-      }
-    }
+    for (int k = 0; k < n_ - 1; ++k) segment_gram(k);
     // Block Thomas factorisation: W_i = Diag_i - Off_{i-1}^T G_{i-1}, G_i = W_i^-1 Off_i.
     fac_.resize(static_cast<std::size_t>(m));
     for (int i = 0; i < m; ++i) {
@@ -516,38 +587,47 @@ class SplineSolver {
     // Forward substitution for every dof (y stored in v_/a_ of the interior knots).
     for (int i = 0; i < m; ++i) {
       const int k = i + 1;
-      const double* L = seg_[k - 1].m;
-      const double* R = seg_[k].m;
-      const double* Wi = fac_[i].winv;
       const std::size_t base = static_cast<std::size_t>(k) * d_;
-      for (int j = 0; j < d_; ++j) {
-        const std::size_t ik = base + j;
-        const double Dl = q_[ik] - q_[ik - d_], Dr = q_[ik + d_] - q_[ik];
-        double r0 = -(L[3 * 5 + 0] * Dl + R[1 * 5 + 0] * Dr);
-        double r1 = -(L[4 * 5 + 0] * Dl + R[2 * 5 + 0] * Dr);
-        if (i == 0) {  // known start knot (rest or fixed state)
-          r0 -= L[3 * 5 + 1] * v_[j] + L[3 * 5 + 2] * a_[j];
-          r1 -= L[4 * 5 + 1] * v_[j] + L[4 * 5 + 2] * a_[j];
-        } else {
-          // r -= Off_{i-1}^T y_{i-1}
-          const double yv = v_[ik - d_], ya = a_[ik - d_];
-          r0 -= L[1 * 5 + 3] * yv + L[2 * 5 + 3] * ya;
-          r1 -= L[1 * 5 + 4] * yv + L[2 * 5 + 4] * ya;
-        }
-        v_[ik] = Wi[0] * r0 + Wi[1] * r1;
-        a_[ik] = Wi[2] * r0 + Wi[3] * r1;
-      }
+      forward_row(d_, seg_[k - 1].m, seg_[k].m, fac_[i].winv, i == 0, &q_[base], &v_[base],
+                  &a_[base]);
     }
     // Back substitution: x_i = y_i - G_i x_{i+1}.
     for (int i = m - 2; i >= 0; --i) {
-      const double* G = fac_[i].g;
       const std::size_t base = static_cast<std::size_t>(i + 1) * d_;
-      for (int j = 0; j < d_; ++j) {
-        const std::size_t ik = base + j;
-        const double xv = v_[ik + d_], xa = a_[ik + d_];
-        v_[ik] -= G[0] * xv + G[1] * xa;
-        a_[ik] -= G[2] * xv + G[3] * xa;
-      }
+      backward_row(d_, fac_[i].g, &v_[base], &a_[base]);
+    }
+  }
+
+  // One knot row of the forward substitution: q, v, a point at the knot's row (previous and
+  // next rows d away); `first`: the previous knot is the known start state.
+  static void forward_row(int d, const double* L, const double* R, const double* Wi, bool first,
+                          const double* __restrict q, double* __restrict v, double* __restrict a) {
+    const double l30 = L[3 * 5 + 0], l40 = L[4 * 5 + 0], r10 = R[1 * 5 + 0], r20 = R[2 * 5 + 0];
+    // Coefficients of the previous knot's (v, a): the start knot's own terms, or Off^T.
+    const double p0v = first ? L[3 * 5 + 1] : L[1 * 5 + 3],
+                 p0a = first ? L[3 * 5 + 2] : L[2 * 5 + 3];
+    const double p1v = first ? L[4 * 5 + 1] : L[1 * 5 + 4],
+                 p1a = first ? L[4 * 5 + 2] : L[2 * 5 + 4];
+    const double w0 = Wi[0], w1 = Wi[1], w2 = Wi[2], w3 = Wi[3];
+    for (int j = 0; j < d; ++j) {
+      const double Dl = q[j] - q[j - d], Dr = q[j + d] - q[j];
+      double r0 = -(l30 * Dl + r10 * Dr);
+      double r1 = -(l40 * Dl + r20 * Dr);
+      const double yv = v[j - d], ya = a[j - d];
+      r0 -= p0v * yv + p0a * ya;
+      r1 -= p1v * yv + p1a * ya;
+      v[j] = w0 * r0 + w1 * r1;
+      a[j] = w2 * r0 + w3 * r1;
+    }
+  }
+
+  // One knot row of the back substitution (v, a at the knot's row, the next row d away).
+  static void backward_row(int d, const double* G, double* __restrict v, double* __restrict a) {
+    const double g0 = G[0], g1 = G[1], g2 = G[2], g3 = G[3];
+    for (int j = 0; j < d; ++j) {
+      const double xv = v[j + d], xa = a[j + d];
+      v[j] -= g0 * xv + g1 * xa;
+      a[j] -= g2 * xv + g3 * xa;
     }
   }
 
@@ -582,35 +662,129 @@ class SplineSolver {
   };
   std::vector<SegmentGram> seg_;
   std::vector<BlockFactor> fac_;
+  std::vector<double> scratch_;               // 5 x d: per-dof bounds of segment_lambda
+  double first_s_[4] = {0.0, 0.0, 0.0, 0.0};  // knot-1 system of the first-duration search
+  std::vector<double> first_zv_, first_za_, first_tv_, first_ta_;
 
-  // Scale factor that makes the tightest limit of segment k exactly active.
-  double segment_lambda(int k) const {
+  // Scale factor that makes the tightest limit of segment k exactly active:
+  // max(rv, sqrt(ra), cbrt(rj)) / T over all dofs, with the exact peaks. Two passes: the cheap
+  // bounds of every dof first (exact jerk peaks, end-point values, Bernstein upper bounds; a
+  // branch-free loop), then the exact interior extrema only for the dofs whose upper bound could
+  // still raise the result (a peak below the value already reached cannot change the maximum,
+  // so the result is the same as with every peak evaluated exactly).
+  double segment_lambda(int k) {
     const double T = T_[k];
     const double T2 = T * T;
-    double rv = 0.0, ra = 0.0, rj = 0.0;
     const std::size_t base = static_cast<std::size_t>(k) * d_;
+    segment_bounds(d_, T, &q_[base], &v_[base], &a_[base], inv_v_.data(), inv_a_.data(),
+                   inv_j_.data(), scratch_.data());
+    const double* rv_end = scratch_.data();
+    const double* ra_end = rv_end + d_;
+    const double* rj_all = ra_end + d_;
+    const double* v_up = rj_all + d_;
+    const double* a_up = v_up + d_;
+    double rv = 0.0, ra = 0.0, rj = 0.0;
     for (int j = 0; j < d_; ++j) {
-      const std::size_t i0 = base + j, i1 = i0 + d_;
-      const double D = q_[i1] - q_[i0];
-      const double V0 = v_[i0] * T, V1 = v_[i1] * T, A0 = a_[i0] * T2, A1 = a_[i1] * T2;
-      double c3, c4, c5;
-      hermite5(D, V0, V1, A0, A1, c3, c4, c5);
-      const Peaks p = poly_peaks(V0, 0.5 * A0, c3, c4, c5, rv * vlim_[j], ra * alim_[j]);
-      rv = std::max(rv, p.v * inv_v_[j]);
-      ra = std::max(ra, p.a * inv_a_[j]);
-      rj = std::max(rj, p.j * inv_j_[j]);
+      rv = std::max(rv, rv_end[j]);
+      ra = std::max(ra, ra_end[j]);
+      rj = std::max(rj, rj_all[j]);
     }
-    return std::max({rv, std::sqrt(ra), std::cbrt(rj)}) / T;
+    const double cbrt_rj = std::cbrt(rj);  // rj is exact after the first pass
+    double reached = std::max({rv, std::sqrt(ra), cbrt_rj});
+    for (int j = 0; j < d_; ++j) {
+      // A velocity peak counts when its bound exceeds the result so far; an acceleration peak
+      // when the square root of its bound does.
+      const bool need_v = v_up[j] > rv && v_up[j] > reached;
+      const bool need_a = need_v || (a_up[j] > ra && std::sqrt(a_up[j]) > reached);
+      if (!need_a) continue;
+      const std::size_t i0 = base + j, i1 = i0 + d_;
+      const double V0 = v_[i0] * T, A0 = a_[i0] * T2;
+      double c3, c4, c5;
+      hermite5(q_[i1] - q_[i0], V0, v_[i1] * T, A0, a_[i1] * T2, c3, c4, c5);
+      const Quintic p{V0, 0.5 * A0, c3, c4, c5};
+      double pa = std::max(std::abs(p.acc(0.0)), std::abs(p.acc(1.0)));
+      double pv = std::max(std::abs(p.c1), std::abs(p.vel(1.0)));
+      interior_peaks(p, need_v, pa, pv);
+      const double nv = pv * inv_v_[j], na = pa * inv_a_[j];
+      if (nv > rv || na > ra) {
+        rv = std::max(rv, nv);
+        ra = std::max(ra, na);
+        reached = std::max({rv, std::sqrt(ra), cbrt_rj});
+      }
+    }
+    return reached / T;
+  }
+
+  // First pass of segment_lambda for one segment (knot rows q/v/a at its start, the next rows
+  // d further): per dof the ratios (peak / limit) rv_end, ra_end (end points), rj (exact) and the
+  // upper bounds v_up, a_up (0 where the end value is already the peak), stored in `out` as five
+  // rows of d.
+  static void segment_bounds(int d, double T, const double* __restrict q,
+                             const double* __restrict v, const double* __restrict a,
+                             const double* __restrict inv_v, const double* __restrict inv_a,
+                             const double* __restrict inv_j, double* __restrict out) {
+    const double T2 = T * T;
+    double* __restrict rv_end = out;
+    double* __restrict ra_end = out + d;
+    double* __restrict rj = out + 2 * d;
+    double* __restrict v_up = out + 3 * d;
+    double* __restrict a_up = out + 4 * d;
+    const auto one = [&](auto qa, auto qb, auto va, auto vb, auto aa, auto ab, auto iv, auto ia,
+                         auto ij, auto* o_rv, auto* o_ra, auto* o_rj, auto* o_vu, auto* o_au) {
+      const auto V0 = va * T, A0 = aa * T2;
+      decltype(V0 + 0.0) c3, c4, c5;
+      hermite5<decltype(V0 + 0.0)>(qb - qa, V0, vb * T, A0, ab * T2, c3, c4, c5);
+      const auto b = peak_bounds(QuinticT<decltype(V0 + 0.0)>{V0, 0.5 * A0, c3, c4, c5});
+      *o_rv = b.v_end * iv;
+      *o_ra = b.a_end * ia;
+      *o_rj = b.j * ij;
+      *o_vu = above(b.v_up, b.v_end, b.v_up * iv);
+      *o_au = above(b.a_up, b.a_end, b.a_up * ia);
+    };
+    const auto ld = [](const double* p) {
+      Double2 x;
+      std::memcpy(&x, p, sizeof x);
+      return x;
+    };
+    int j = 0;
+    for (; j + 2 <= d; j += 2) {
+      Double2 o[5];
+      one(ld(q + j), ld(q + d + j), ld(v + j), ld(v + d + j), ld(a + j), ld(a + d + j),
+          ld(inv_v + j), ld(inv_a + j), ld(inv_j + j), &o[0], &o[1], &o[2], &o[3], &o[4]);
+      std::memcpy(rv_end + j, &o[0], sizeof o[0]);
+      std::memcpy(ra_end + j, &o[1], sizeof o[1]);
+      std::memcpy(rj + j, &o[2], sizeof o[2]);
+      std::memcpy(v_up + j, &o[3], sizeof o[3]);
+      std::memcpy(a_up + j, &o[4], sizeof o[4]);
+    }
+    for (; j < d; ++j) {
+      one(q[j], q[d + j], v[j], v[d + j], a[j], a[d + j], inv_v[j], inv_a[j], inv_j[j], rv_end + j,
+          ra_end + j, rj + j, v_up + j, a_up + j);
+    }
   }
 
   void init_durations() {
+    double* cube = scratch_.data();  // per dof D / jerk limit
     for (int k = 0; k < n_ - 1; ++k) {
-      double T = 0.0;
+      // T = max over dofs of D/v, sqrt(D/a), cbrt(D/j). sqrt is correctly rounded, hence
+      // monotone: one sqrt of the largest D/a gives its maximum. cbrt (< 1 ulp error) is only
+      // evaluated for the dofs within 1e-14 of the largest D/j: the others are provably below.
+      double T = 0.0, xa = 0.0, xj = 0.0;
       for (int j = 0; j < d_; ++j) {
         const std::size_t i0 = static_cast<std::size_t>(k) * d_ + j;
         const double D = std::abs(q_[i0 + d_] - q_[i0]);
-        T = std::max({T, D * inv_v_[j], std::sqrt(D * inv_a_[j]), std::cbrt(D * inv_j_[j])});
-        if (k == 0 && fixed_start_) {
+        T = std::max(T, D * inv_v_[j]);
+        xa = std::max(xa, D * inv_a_[j]);
+        cube[j] = D * inv_j_[j];
+        xj = std::max(xj, cube[j]);
+      }
+      T = std::max(T, std::sqrt(xa));
+      const double near = xj * (1.0 - 1e-14);
+      for (int j = 0; j < d_; ++j) {
+        if (cube[j] >= near) T = std::max(T, std::cbrt(cube[j]));
+      }
+      if (k == 0 && fixed_start_) {
+        for (int j = 0; j < d_; ++j) {
           T = std::max({T, std::abs(v0_[j]) * inv_a_[j], std::sqrt(std::abs(v0_[j]) * inv_j_[j]),
                         std::abs(a0_[j]) * inv_j_[j]});
         }
@@ -623,7 +797,7 @@ class SplineSolver {
   double first_lambda(double T0) {
     T_[0] = T0;
     if (options_.knot_rule == KnotRule::kMinimumJerk) {
-      min_jerk_states();
+      first_min_jerk_states();
       return segment_lambda(0);
     }
     const int upto = std::min(n_ - 1, 2);
@@ -634,11 +808,114 @@ class SplineSolver {
     return segment_lambda(0);
   }
 
+  // The search over the first duration needs only the minimum-jerk state at knot 1. The
+  // interior knots 2..n-2 are eliminated once per search (backwards, their durations stay
+  // fixed), leaving per dof a 2x2 system at knot 1 whose only T_0-dependent part is segment 0:
+  // (S + M0[3:5, 3:5]) x_1 = z - M0[3:5, 0:3] (D_0, v_0, a_0).
+  void prepare_first_search() {
+    const int m = n_ - 2;
+    if (m <= 0) return;
+    for (int k = 1; k < n_ - 1; ++k) segment_gram(k);
+    const auto D = [&](int k, int j) {
+      const std::size_t i = static_cast<std::size_t>(k) * d_ + j;
+      return q_[i + d_] - q_[i];
+    };
+    // Knot kk's own block and right-hand side without its left segment (kk == 1) or with it.
+    const auto own = [&](int kk, bool with_left, double* U, double* zv, double* za) {
+      const double* R = seg_[kk].m;
+      U[0] = R[1 * 5 + 1];
+      U[1] = R[1 * 5 + 2];
+      U[2] = R[2 * 5 + 1];
+      U[3] = R[2 * 5 + 2];
+      const double* L = with_left ? seg_[kk - 1].m : nullptr;
+      if (L != nullptr) {
+        U[0] += L[3 * 5 + 3];
+        U[1] += L[3 * 5 + 4];
+        U[2] += L[4 * 5 + 3];
+        U[3] += L[4 * 5 + 4];
+      }
+      for (int j = 0; j < d_; ++j) {
+        const double Dr = D(kk, j);
+        double r0 = -(R[1 * 5 + 0] * Dr), r1 = -(R[2 * 5 + 0] * Dr);
+        if (L != nullptr) {
+          const double Dl = D(kk - 1, j);
+          r0 -= L[3 * 5 + 0] * Dl;
+          r1 -= L[4 * 5 + 0] * Dl;
+        }
+        zv[j] = r0;
+        za[j] = r1;
+      }
+    };
+    double U[4];
+    first_zv_.resize(d_);
+    first_za_.resize(d_);
+    // The last interior knot, then eliminate knot k into knot k - 1 down to knot 2 -> 1.
+    own(n_ - 2, n_ - 2 > 1, U, first_zv_.data(), first_za_.data());
+    for (int k = n_ - 2; k >= 2; --k) {
+      const double* C = seg_[k - 1].m;  // couples knot k - 1 (rows 1,2) and knot k (rows 3,4)
+      const double det = U[0] * U[3] - U[1] * U[2];
+      const double Ui[4] = {U[3] / det, -U[1] / det, -U[2] / det, U[0] / det};
+      // P = O Ui with O = C[1:3, 3:5] (row of knot k - 1, columns of knot k).
+      const double o00 = C[1 * 5 + 3], o01 = C[1 * 5 + 4], o10 = C[2 * 5 + 3], o11 = C[2 * 5 + 4];
+      const double P[4] = {o00 * Ui[0] + o01 * Ui[2], o00 * Ui[1] + o01 * Ui[3],
+                           o10 * Ui[0] + o11 * Ui[2], o10 * Ui[1] + o11 * Ui[3]};
+      // O' = C[3:5, 1:3] (row of knot k, columns of knot k - 1).
+      const double p00 = C[3 * 5 + 1], p01 = C[3 * 5 + 2], p10 = C[4 * 5 + 1], p11 = C[4 * 5 + 2];
+      double Un[4];
+      std::vector<double>& zv = first_zv_;
+      std::vector<double>& za = first_za_;
+      std::vector<double>& nv = first_tv_;
+      std::vector<double>& na = first_ta_;
+      nv.resize(d_);
+      na.resize(d_);
+      own(k - 1, k - 1 > 1, Un, nv.data(), na.data());
+      Un[0] -= P[0] * p00 + P[1] * p10;
+      Un[1] -= P[0] * p01 + P[1] * p11;
+      Un[2] -= P[2] * p00 + P[3] * p10;
+      Un[3] -= P[2] * p01 + P[3] * p11;
+      for (int j = 0; j < d_; ++j) {
+        const double z0 = zv[j], z1 = za[j];
+        zv[j] = nv[j] - (P[0] * z0 + P[1] * z1);
+        za[j] = na[j] - (P[2] * z0 + P[3] * z1);
+      }
+      std::copy(Un, Un + 4, U);
+    }
+    std::copy(U, U + 4, first_s_);
+  }
+
+  // Minimum-jerk state at knot 1 for the current T_0 (after prepare_first_search).
+  void first_min_jerk_states() {
+    for (int j = 0; j < d_; ++j) {
+      v_[j] = v0_[j];
+      a_[j] = a0_[j];
+    }
+    if (n_ - 2 <= 0) {  // knot 1 is the final rest state
+      for (int j = 0; j < d_; ++j) v_[static_cast<std::size_t>(d_) + j] = a_[d_ + j] = 0.0;
+      return;
+    }
+    segment_gram(0);
+    const double* L = seg_[0].m;
+    const double w00 = first_s_[0] + L[3 * 5 + 3], w01 = first_s_[1] + L[3 * 5 + 4];
+    const double w10 = first_s_[2] + L[4 * 5 + 3], w11 = first_s_[3] + L[4 * 5 + 4];
+    const double det = w00 * w11 - w01 * w10;
+    const double i00 = w11 / det, i01 = -w01 / det, i10 = -w10 / det, i11 = w00 / det;
+    for (int j = 0; j < d_; ++j) {
+      const double Dl = q_[d_ + j] - q_[j];
+      const double r0 =
+          first_zv_[j] - (L[3 * 5 + 0] * Dl + L[3 * 5 + 1] * v0_[j] + L[3 * 5 + 2] * a0_[j]);
+      const double r1 =
+          first_za_[j] - (L[4 * 5 + 0] * Dl + L[4 * 5 + 1] * v0_[j] + L[4 * 5 + 2] * a0_[j]);
+      v_[d_ + j] = i00 * r0 + i01 * r1;
+      a_[d_ + j] = i10 * r0 + i11 * r1;
+    }
+  }
+
   // Picks the shortest first duration from a geometric set of trials that meets the limits
   // (or the one closest to feasible).
   void search_first(bool repair) {
     static constexpr double kLocal[] = {0.6, 0.75, 0.9, 1.0, 1.1, 1.25, 1.5, 2.0, 3.0};
     static constexpr double kWide[] = {1.0, 1.1, 1.25, 1.5, 2.0, 3.0, 5.0, 8.0, 13.0, 21.0};
+    if (options_.knot_rule == KnotRule::kMinimumJerk) prepare_first_search();
     const double base = T_[0];
     double best_T = base, best_l = kInf;
     const double* trials = repair ? kWide : kLocal;
@@ -662,7 +939,7 @@ class SplineSolver {
 
   int d_ = 0, n_ = 0;
   TimingOptions options_;
-  std::vector<double> inv_v_, vlim_, alim_, inv_a_, inv_j_;
+  std::vector<double> inv_v_, inv_a_, inv_j_;
   bool fixed_start_ = false;
   std::vector<double> v0_, a0_;
   std::vector<double> q_, T_, v_, a_, lambda_, best_T_, best_lambda_, best_feasible_T_, ref_T_;
@@ -783,7 +1060,7 @@ Trajectory time_parameterize(const std::vector<Eigen::VectorXd>& waypoints,
   } else {
     SplineSolver solver(limits, options);
     solver.set_knots(std::move(q), knots, nullptr, nullptr);
-    solver.solve();
+    solver.solve(false);
     solver.emit(traj, 0.0, knot_times);
   }
   auto& wt = TrajectoryBuilder::waypoint_times(traj);

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -112,6 +113,16 @@ double max_c2_jump(const Trajectory& tr, const TimingLimits& l) {
     }
   }
   return worst;
+}
+
+// The switch at ts is continuous in position, velocity and acceleration.
+void expect_continuous_switch(const Trajectory& before, const Trajectory& after, double ts) {
+  Eigen::VectorXd q0, v0, a0, q1, v1, a1;
+  before.sample(ts, q0, &v0, &a0);
+  after.sample(ts, q1, &v1, &a1);
+  EXPECT_LE((q0 - q1).lpNorm<Eigen::Infinity>(), 1e-12);
+  EXPECT_LE((v0 - v1).lpNorm<Eigen::Infinity>(), 1e-9);
+  EXPECT_LE((a0 - a1).lpNorm<Eigen::Infinity>(), 1e-9);
 }
 
 }  // namespace
@@ -366,12 +377,8 @@ TEST(Retime, ReplaceNotYetReachedWaypoints) {
     ASSERT_EQ(timer.waypoints().size(), static_cast<std::size_t>(next) + changed.size());
     expect_valid(after, timer.waypoints(), l);
     EXPECT_LE(max_c2_jump(after, l), 1e-9);
-    Eigen::VectorXd q0, v0, a0, q1, v1, a1;
-    before.sample(ts, q0, &v0, &a0);
-    after.sample(ts, q1, &v1, &a1);
-    EXPECT_LE((q0 - q1).lpNorm<Eigen::Infinity>(), 1e-12);
-    EXPECT_LE((v0 - v1).lpNorm<Eigen::Infinity>(), 1e-9);
-    EXPECT_LE((a0 - a1).lpNorm<Eigen::Infinity>(), 1e-9);
+    expect_continuous_switch(before, after, ts);
+    Eigen::VectorXd q1;
     after.sample(after.duration(), q1);
     EXPECT_LE((q1 - changed.back()).lpNorm<Eigen::Infinity>(), 1e-12);
   }
@@ -391,6 +398,66 @@ TEST(Retime, RepeatedSwitchesStayFeasible) {
   expect_valid(timer.trajectory(), timer.waypoints(), l);
   EXPECT_LE(max_c2_jump(timer.trajectory(), l), 1e-9);
   EXPECT_EQ(timer.waypoints().size(), wps.size());
+}
+
+// While moving, only 1-3 waypoints remain (2-4 knots: no, one and two interior knots; the
+// search over the first duration handles each case separately).
+TEST(Retime, FewRemainingWaypointsWhileMoving) {
+  const auto& m = robot();
+  const TimingLimits l = robot_timing_limits(m);
+  std::mt19937 rng(14);
+  int feasible = 0;
+  for (int trial = 0; trial < 4; ++trial) {
+    const auto wps = smooth_walk(m, 12, rng);
+    const Trajectory before = time_parameterize(wps, l);
+    const double ts = (0.2 + 0.15 * trial) * before.duration();
+    const auto& wt = before.waypoint_times();
+    const auto next =
+        static_cast<std::size_t>(std::upper_bound(wt.begin(), wt.end(), ts) - wt.begin());
+    for (std::size_t count = 1; count <= 3 && next + count <= wps.size(); ++count) {
+      const std::vector<Eigen::VectorXd> remaining(wps.begin() + static_cast<long>(next),
+                                                   wps.begin() + static_cast<long>(next + count));
+      const RetimeResult r = retime(before, ts, remaining, l);
+      const Trajectory& after = r.trajectory;
+      ASSERT_EQ(r.reached_waypoints, static_cast<int>(next));
+      EXPECT_LE(max_c2_jump(after, l), 1e-9) << "trial " << trial << ", " << count;
+      expect_continuous_switch(before, after, ts);
+      Eigen::VectorXd q1, v1, a1;
+      after.sample(after.duration(), q1, &v1, &a1);
+      EXPECT_LE((q1 - remaining.back()).lpNorm<Eigen::Infinity>(), 1e-12);
+      EXPECT_LE(v1.lpNorm<Eigen::Infinity>(), 1e-12);
+      // The reported ratio is the exact one of the result.
+      std::vector<Eigen::VectorXd> all(wps.begin(), wps.begin() + static_cast<long>(next));
+      all.insert(all.end(), remaining.begin(), remaining.end());
+      const TrajectoryCheck exact = check_trajectory_analytic(after, all, l);
+      EXPECT_EQ(r.feasible, exact.ok(1e-9)) << "trial " << trial << ", " << count;
+      if (r.feasible) {
+        ++feasible;
+        expect_valid(after, all, l);
+      }
+    }
+  }
+  EXPECT_GE(feasible, 6);
+}
+
+TEST(TimeParameterize, BitForBitDeterministic) {
+  const auto& m = robot();
+  const TimingLimits l = robot_timing_limits(m);
+  std::mt19937 rng(15);
+  const auto wps = smooth_walk(m, 30, rng);
+  const Trajectory a = time_parameterize(wps, l), b = time_parameterize(wps, l);
+  ASSERT_EQ(a.num_pieces(), b.num_pieces());
+  EXPECT_EQ(a.breakpoints(), b.breakpoints());
+  for (int p = 0; p < a.num_pieces(); ++p) {
+    for (int j = 0; j < a.dofs(); ++j) {
+      for (int k = 0; k < 6; ++k) ASSERT_EQ(a.coefficients(p, j)[k], b.coefficients(p, j)[k]);
+    }
+  }
+  const std::vector<Eigen::VectorXd> more(wps.begin() + 10, wps.end());
+  const RetimeResult r1 = retime(a, 0.3 * a.duration(), more, l);
+  const RetimeResult r2 = retime(b, 0.3 * b.duration(), more, l);
+  EXPECT_EQ(r1.trajectory.breakpoints(), r2.trajectory.breakpoints());
+  EXPECT_EQ(r1.worst_ratio, r2.worst_ratio);
 }
 
 TEST(Retime, AfterTheEndStartsFromRest) {
