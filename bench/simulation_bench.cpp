@@ -61,7 +61,12 @@ void BM_SimulateTracking(benchmark::State& state) { run(state, true); }
 
 }  // namespace
 
-// Argument: solver iterations (50 = the default WorldOptions).
+// Argument: solver iterations (20 = the default WorldOptions; 50 = the former default).
 BENCHMARK(BM_SimulateHold)->Arg(50)->Arg(20)->Arg(10)->Unit(benchmark::kMillisecond)->MinTime(2.0);
-BENCHMARK(BM_SimulateTracking)->Arg(50)->Arg(20)->Unit(benchmark::kMillisecond)->MinTime(2.0);
+BENCHMARK(BM_SimulateTracking)
+    ->Arg(50)
+    ->Arg(20)
+    ->Arg(10)
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(2.0);
 BENCHMARK_MAIN();

@@ -37,7 +37,7 @@ struct ExecuteArgs {
   double hold_time = 0.3;
   double velocity_scale = 0.5;
   double time_step = 1e-3;
-  int solver_iterations = 50;
+  int solver_iterations = simulation::WorldOptions{}.solver_iterations;
   double tolerance = 0.0;
   double arc_check_step = 0.01;
   bool plan_constraints_only = false;

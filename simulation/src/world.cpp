@@ -197,6 +197,10 @@ struct World::Impl {
   void add_static(const btTransform& X, btCollisionShape* shape, const std::string& name,
                   BodyKind kind, int index);
   void apply_controls();
+  /// World transforms of the Bullet links' principal frames (per Bullet link), in one pass from
+  /// the roots (btMultiBody::localPosToWorld walks up to the base on every call).
+  void link_transforms(std::vector<btTransform>& X_WC) const;
+  std::vector<btTransform> X_WC_scratch;  // apply_controls' link transforms
   std::string body_name(const btCollisionObject* o, int child, int* link, int* object) const;
 };
 
@@ -481,10 +485,12 @@ void World::Impl::apply_controls() {
   }
   if (!options.gravity_compensation) return;
   // Gravity torques: tau_i = axis_i . sum_{k in subtree(i)} (c_k - p_i) x m_k g.
+  std::vector<btTransform>& X = X_WC_scratch;
+  link_transforms(X);
   std::vector<double> M(n, 0.0);
   std::vector<btVector3> S(n, btVector3(0, 0, 0));
   for (int i = n - 1; i >= 0; --i) {
-    const btVector3 c = mb(i)->localPosToWorld(local_of[i], btVector3(0, 0, 0));
+    const btVector3& c = X[i].getOrigin();
     M[i] += bt_mass[i];
     S[i] += bt_mass[i] * c;
     const int p = bt_parent[i];
@@ -498,16 +504,31 @@ void World::Impl::apply_controls() {
     btMultiBody* t = mb(i);
     const int li = local_of[i];
     const btMultibodyLink& link = t->getLink(li);
-    const btVector3 pivot = t->localPosToWorld(li, -link.m_eVector);
+    const btVector3 pivot = X[i] * (-link.m_eVector);
     double tau = 0.0;
     if (link.m_jointType == btMultibodyLink::ePrismatic) {
-      const btVector3 axis = t->localDirToWorld(li, link.getAxisBottom(0));
+      const btVector3 axis = X[i].getBasis() * link.getAxisBottom(0);
       tau = -axis.dot(M[i] * g);
     } else {
-      const btVector3 axis = t->localDirToWorld(li, link.getAxisTop(0));
+      const btVector3 axis = X[i].getBasis() * link.getAxisTop(0);
       tau = -axis.dot((S[i] - M[i] * pivot).cross(g));
     }
     t->addJointTorque(li, tau);
+  }
+}
+
+void World::Impl::link_transforms(std::vector<btTransform>& X_WC) const {
+  const int n = static_cast<int>(tree_of.size());
+  X_WC.resize(n);
+  for (int i = 0; i < n; ++i) {
+    // Bullet: x_parent = parentToLocalRot^-1 (x_i + rVector_i), both cached by the multibody;
+    // parents come before their children (bt_parent[i] < i), as in apply_controls.
+    const btMultiBody* t = mb(i);
+    const int li = local_of[i];
+    const btTransform X_PC(t->getParentToLocalRot(li).inverse(),
+                           quatRotate(t->getParentToLocalRot(li).inverse(), t->getRVector(li)));
+    const int p = bt_parent[i];
+    X_WC[i] = (p < 0 ? t->getBaseWorldTransform() : X_WC[p]) * X_PC;
   }
 }
 
@@ -730,15 +751,10 @@ std::vector<Eigen::Isometry3d> World::link_poses() const {
   const int nb = static_cast<int>(w.tree_of.size()) + 1;
   std::vector<Eigen::Isometry3d> X_WC(nb);
   X_WC[0] = w.X_WC_root;
-  for (int b = 1; b < nb; ++b) {
-    // World transform of Bullet link b - 1 (its principal frame) from the cached kinematics.
-    btMatrix3x3 I;
-    I.setIdentity();
-    const btMultiBody* t = w.mb(b - 1);
-    const btTransform T(t->localFrameToWorld(w.local_of[b - 1], I),
-                        t->localPosToWorld(w.local_of[b - 1], btVector3(0, 0, 0)));
-    X_WC[b] = eig(T);
-  }
+  // World transforms of the Bullet links (principal frames) from the cached kinematics.
+  std::vector<btTransform> T;
+  w.link_transforms(T);
+  for (int b = 1; b < nb; ++b) X_WC[b] = eig(T[b - 1]);
   std::vector<Eigen::Isometry3d> X_WL(nl);
   for (int l = 0; l < nl; ++l) X_WL[l] = X_WC[w.body_of_link[l]] * w.X_CL[l];
   return X_WL;

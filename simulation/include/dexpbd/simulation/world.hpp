@@ -27,7 +27,7 @@ namespace dexpbd::simulation {
 struct WorldOptions {
   double time_step = 1e-3;  ///< [s] one physics (and control) step
   Eigen::Vector3d gravity = Eigen::Vector3d(0.0, 0.0, -9.81);
-  int solver_iterations = 50;  ///< sequential-impulse iterations per step
+  int solver_iterations = 20;  ///< sequential-impulse iterations per step (docs/simulation.md)
   /// Coulomb friction coefficients; Bullet combines a pair by multiplying them.
   double robot_friction = 1.0;     ///< robot links (rubber finger pads)
   double table_friction = 0.8;     ///< table and obstacles
