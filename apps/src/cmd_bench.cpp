@@ -42,6 +42,7 @@ struct BenchPlanArgs {
   int last_arc = -1;
   double time_limit = 30.0;
   double arc_time_limit = 1.0;
+  bool no_goal_repair = false;
   std::uint64_t seed = 1;
 };
 
@@ -129,6 +130,7 @@ int run_bench_plan(const BenchPlanArgs& args) {
       o.last_arc = args.last_arc;
       o.time_limit = args.time_limit;
       o.arc_time_limit = args.arc_time_limit;
+      o.repair_colliding_goals = !args.no_goal_repair;
       o.seed = args.seed + static_cast<std::uint64_t>(i);
       o.motion_planner = args.planners[k] == "ompl"
                              ? planning::StrategyPlanningOptions::MotionPlanner::kOmplBaseline
@@ -238,6 +240,8 @@ void register_bench(CLI::App& app, CommandBody& slot) {
   cmd->add_option("--time-limit", args->time_limit, "Per run [s]")->capture_default_str();
   cmd->add_option("--arc-time-limit", args->arc_time_limit, "Per tree search [s]")
       ->capture_default_str();
+  cmd->add_flag("--no-goal-repair", args->no_goal_repair,
+                "Drop sampled goals in collision instead of repairing them (dexpbd plan)");
   cmd->add_option("--seed", args->seed, "Seed of the placements and the planners")
       ->capture_default_str();
   cmd->add_option("--datasets", args->datasets, "datasets folder (default: the nearest one)");

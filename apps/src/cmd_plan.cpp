@@ -34,6 +34,7 @@ struct PlanArgs {
   double arc_time_limit = 1.0;
   std::string projection = "newton";
   bool no_contact_projection = false;
+  bool no_goal_repair = false;
   std::uint64_t seed = 1;
 };
 
@@ -53,6 +54,7 @@ int run_plan(const PlanArgs& args) {
   o.time_limit = args.time_limit;
   o.arc_time_limit = args.arc_time_limit;
   o.contact_projection = !args.no_contact_projection;
+  o.repair_colliding_goals = !args.no_goal_repair;
   o.seed = args.seed;
   if (args.projection == "rgd") {
     o.goal_sampling.projection.method =
@@ -157,6 +159,8 @@ void register_plan(CLI::App& app, CommandBody& slot) {
   cmd->add_option("--projection", args->projection, "newton or rgd")->capture_default_str();
   cmd->add_flag("--no-contact-projection", args->no_contact_projection,
                 "Skip contact projection of sampled goals");
+  cmd->add_flag("--no-goal-repair", args->no_goal_repair,
+                "Drop sampled goals in collision instead of repairing them by contact projection");
   cmd->add_option("--seed", args->seed, "Seed of every random choice")->capture_default_str();
   cmd->add_option("--datasets", args->datasets, "datasets folder (default: the nearest one)");
 }

@@ -119,6 +119,7 @@ void validate(const GoalSamplingProblem& problem, const GoalSamplingOptions& opt
   }
   if (options.num_goals <= 0) throw InputError(kWhere, "options.num_goals must be > 0");
   if (options.max_attempts <= 0) throw InputError(kWhere, "options.max_attempts must be > 0");
+  if (options.max_repairs < 0) throw InputError(kWhere, "options.max_repairs must be >= 0");
   if (!(options.min_goal_distance >= 0.0)) {
     throw InputError(kWhere, "options.min_goal_distance must be >= 0");
   }
@@ -225,7 +226,8 @@ GoalSamplingResult sample_goals(const GoalSamplingProblem& problem,
     if (!projected.success) continue;
     ++result.projection_succeeded;
     if (!robot.within_limits(projected.q)) continue;
-    if (collision != nullptr && !collision->free(projected.q)) {
+    Eigen::VectorXd goal = projected.q;
+    if (collision != nullptr && !collision->free(goal)) {
       if (result.first_collision.empty()) {
         const core::CollisionReport report =
             core::collide_all(*problem.collision_model, *problem.collision_world, collision->data(),
@@ -238,18 +240,25 @@ GoalSamplingResult sample_goals(const GoalSamplingProblem& problem,
         }
         if (result.first_collision.empty()) result.first_collision = "touching contact";
       }
-      continue;
+      if (!options.repair || result.repairs >= options.max_repairs) continue;
+      ++result.repairs;
+      const std::optional<Eigen::VectorXd> fixed = options.repair(goal);
+      if (!fixed || fixed->size() != goal.size() || !robot.within_limits(*fixed) ||
+          !collision->free(*fixed))
+        continue;
+      ++result.repaired;
+      goal = *fixed;
     }
     ++result.collision_free;
     const bool duplicate =
         std::any_of(result.goals.begin(), result.goals.end(), [&](const Eigen::VectorXd& g) {
-          return planned_distance(g, projected.q, dofs) < options.min_goal_distance;
+          return planned_distance(g, goal, dofs) < options.min_goal_distance;
         });
     if (duplicate) {
       ++result.duplicates;
       continue;
     }
-    result.goals.push_back(projected.q);
+    result.goals.push_back(goal);
   }
 
   result.projection_statistics = projector.statistics();
@@ -259,6 +268,7 @@ GoalSamplingResult sample_goals(const GoalSamplingProblem& problem,
   if (options.use_ik_seeding) m << "; IK converged " << result.ik_converged;
   m << ", projection succeeded " << result.projection_succeeded << ", collision-free "
     << result.collision_free << ", duplicates " << result.duplicates;
+  if (options.repair) m << ", repaired " << result.repaired << " of " << result.repairs;
   if (result.goals.empty()) {
     m << ". No goal found: ";
     if (result.projection_succeeded == 0) {

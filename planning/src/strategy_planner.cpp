@@ -27,6 +27,7 @@ using constraints::WorldState;
 using Clock = std::chrono::steady_clock;
 
 constexpr char kWhere[] = "plan_strategy";
+constexpr int kRepairRounds = 3;  // contact projection / re-projection rounds of a goal repair
 
 double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
@@ -625,6 +626,36 @@ class Planner {
     o.seed = rng_();
     o.first_attempt_from_start = a.rounds == 1;
     o.time_limit = std::max(1e-3, remaining());
+    // Colliding goals of arcs with contacts go through contact projection (which removes the
+    // penetrations the contact regions allow) instead of being dropped.
+    ContactProjectionProblem cp = contact_problem(a);
+    if (options_.contact_projection && options_.repair_colliding_goals && !cp.contacts.empty() &&
+        a.world.held.empty()) {
+      // Contact projection moves the hand without regard for its pose constraints; when that
+      // breaks one, the result is projected back onto the goal constraints and, if still in
+      // collision, handed to contact projection again (a few rounds).
+      ProjectionOptions po = o.projection;
+      po.dofs = a.dofs;
+      auto projector = std::make_shared<Projector>(ev_, a.goal, po);
+      o.repair = [&, projector](const Eigen::VectorXd& q) -> std::optional<Eigen::VectorXd> {
+        Eigen::VectorXd current = q;
+        for (int round = 0; round < kRepairRounds && remaining() > 0.0; ++round) {
+          cp.start = a.world.after;
+          cp.start.q = current;
+          ContactProjectionOptions co;
+          co.seed = rng_();
+          const ContactProjectionResult r = project_contacts(cp, co);
+          if (r.success && collision_free(a, r.q)) return r.q;
+          WorldState s = a.world.after;
+          s.q = r.q;
+          const ProjectionResult p = projector->project(s, data_, rng_);
+          if (!p.success || !robot_.within_limits(p.q)) return std::nullopt;
+          if (collision_free(a, p.q)) return p.q;
+          current = p.q;
+        }
+        return std::nullopt;
+      };
+    }
     const GoalSamplingResult r = sample_goals(g, o);
     add_statistics(goal_tasks, r.projection_statistics);
     a.goals = r.goals;
@@ -644,7 +675,8 @@ class Planner {
 
   // Contacts of the goal with objects and the table: remove penetrations, approach along the
   // sampled force direction, re-check every goal constraint (planning/contact_projection.hpp).
-  void contact_project(ArcAttempt& a) {
+  // The contact projection problem of an arc's goal (contacts empty when it has none).
+  ContactProjectionProblem contact_problem(const ArcAttempt& a) const {
     ContactProjectionProblem cp;
     cp.evaluator = &ev_;
     for (const ProjectionConstraint& pc : a.goal) {
@@ -653,11 +685,16 @@ class Planner {
           cp.contacts.push_back(*k);
       }
     }
-    if (cp.contacts.empty()) return;
     cp.check_constraints = a.goal;
     cp.dofs = a.dofs;
     cp.collision_model = &world_.collision_model();
     cp.collision_world = &world_.collision_world();
+    return cp;
+  }
+
+  void contact_project(ArcAttempt& a) {
+    ContactProjectionProblem cp = contact_problem(a);
+    if (cp.contacts.empty()) return;
     std::vector<Eigen::VectorXd> kept;
     std::string last;
     for (const Eigen::VectorXd& q : a.goals) {

@@ -279,6 +279,42 @@ TEST_F(GoalSampling, GoalsInsideAnObstacleAreRejected) {
   EXPECT_NE(r.message.find("in collision"), std::string::npos) << r.message;
 }
 
+// Colliding projected goals go to the repair function (at most max_repairs times); what it
+// returns is collision-checked again (a still-colliding answer is dropped) and then kept like
+// any goal (a repeated answer is a duplicate).
+TEST_F(GoalSampling, CollidingGoalsGoToTheRepairFunction) {
+  const Goal g = reachable_goal();
+  core::CollisionWorld world = core::build_collision_world(f().scene, kDatasets / "objects");
+  const Eigen::Vector3d p_tip = fk(f().q_target, "right_index_tip").translation();
+  world.add_body(core::make_box_body("box", Eigen::Vector3d::Constant(0.08),
+                                     Eigen::Isometry3d(Eigen::Translation3d(p_tip))));
+  ASSERT_FALSE(collides(world, f().q_start));
+  const GoalSamplingProblem p = problem(g, world);
+  GoalSamplingOptions o;
+  o.num_goals = 3;
+  o.max_attempts = 40;
+  o.seed = 14;
+  o.max_repairs = 4;
+  int calls = 0;
+  o.repair = [&](const Eigen::VectorXd& q) -> std::optional<Eigen::VectorXd> {
+    ++calls;
+    EXPECT_TRUE(collides(world, q));
+    if (calls == 1) return q;  // not repaired: must be dropped
+    return f().q_start;
+  };
+  const GoalSamplingResult r = sample_goals(p, o);
+  ASSERT_GE(r.projection_succeeded, 4) << r.message;
+  EXPECT_EQ(calls, 4);
+  EXPECT_EQ(r.repairs, 4);
+  EXPECT_EQ(r.repaired, 3);
+  ASSERT_EQ(r.goals.size(), 1u);
+  EXPECT_EQ(r.duplicates, 2);
+  EXPECT_TRUE(r.goals[0].isApprox(f().q_start));
+  EXPECT_NE(r.message.find("repaired 3 of 4"), std::string::npos) << r.message;
+  o.max_repairs = -1;
+  EXPECT_THROW(sample_goals(p, o), InputError);
+}
+
 // Two frames on two arms at once: right index tip ball and wrist box as above, plus the left
 // wrist in a 1 cm ball at an FK-reachable, collision-free point; both arms planned.
 TEST_F(GoalSampling, SeveralFramesAtOnce) {

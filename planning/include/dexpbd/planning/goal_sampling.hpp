@@ -16,6 +16,8 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <functional>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -75,6 +77,14 @@ struct GoalSamplingOptions {
   /// A goal closer than this to a kept goal (Euclidean over the planned dofs) is dropped as a
   /// duplicate [rad or m], >= 0.
   double min_goal_distance = 1e-2;
+  /// Repair of a projected goal that is within the limits but in collision (empty: such goals
+  /// are dropped). It returns a collision-free configuration satisfying every goal constraint,
+  /// or nothing; the strategy planner uses contact projection (penetrations removed, contacts
+  /// re-established, all goal constraints re-checked). Grasp goals need it: projecting a
+  /// palm or finger onto a contact region lets it sink into the object. At most
+  /// `max_repairs` calls per sample_goals() (a repair costs far more than an attempt).
+  std::function<std::optional<Eigen::VectorXd>(const Eigen::VectorXd& q)> repair;
+  int max_repairs = 10;
 };
 
 struct GoalSamplingResult {
@@ -88,6 +98,8 @@ struct GoalSamplingResult {
   int projection_succeeded = 0;
   int collision_free = 0;
   int duplicates = 0;  ///< valid goals dropped as near-duplicates
+  int repairs = 0;     ///< colliding goals handed to GoalSamplingOptions::repair
+  int repaired = 0;    ///< of those, returned repaired (counted in collision_free too)
   /// Robot frames given an IK target per attempt (descriptions, e.g. "robot frame
   /// right_index_tip"); empty without IK seeding or without pose constraints on robot frames.
   std::vector<std::string> ik_frames;

@@ -101,6 +101,9 @@ struct StrategyPlanningOptions {
   double arc_time_limit = 1.0;
   /// Contact projection of sampled goals (planning/contact_projection.hpp).
   bool contact_projection = true;
+  /// Sampled goals in collision on arcs with contacts are repaired by contact projection
+  /// (GoalSamplingOptions::repair) instead of being dropped; needs contact_projection.
+  bool repair_colliding_goals = true;
   /// Predict pushed objects' poses at the target node from the node's constraints.
   bool predict_object_motion = true;
   /// The planner's components; their seeds are overwritten by draws from `seed`. Goal
