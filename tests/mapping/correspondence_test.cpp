@@ -148,6 +148,22 @@ INSTANTIATE_TEST_SUITE_P(Methods, ScaledCopy,
                                            CorrespondenceMethod::kIntrinsic),
                          [](const auto& info) { return to_string(info.param); });
 
+// The extrinsic method's deformation-graph non-rigid ICP maps a bent, rigidly moved copy of the
+// asymmetric blob (measured: 89 % under 0.05, 100 % under 0.25).
+TEST(Correspondence, ExtrinsicMapsABentCopy) {
+  const Surface a = prepare_surface(blob(4), "blob");
+  const DeformedCopy copy = deform(a.mesh, Deformation::kBend, 5);
+  const Surface b = prepare_surface(copy.mesh, "bent blob");
+  CorrespondenceOptions options;
+  options.method = CorrespondenceMethod::kExtrinsic;
+  const SurfaceMap map = compute_correspondence(a, b, options);
+  const std::vector<int> samples = farthest_point_samples(a.mesh, 100, 1);
+  const std::vector<double> errors = geodesic_errors(map, copy.true_target_vertex, b.mesh, samples);
+  const std::vector<double> curve = error_curve(errors, {0.05, 0.25});
+  EXPECT_GE(curve[0], 0.85);
+  EXPECT_GE(curve[1], 0.99);
+}
+
 TEST(Correspondence, DeterministicForASeed) {
   const Surface a = prepare_surface(blob(3), "blob");
   const Surface b = prepare_surface(deform(a.mesh, Deformation::kBend, 2).mesh, "bent");

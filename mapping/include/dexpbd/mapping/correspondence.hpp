@@ -39,14 +39,31 @@ struct IntrinsicOptions {
 
 struct ExtrinsicOptions {
   bool per_axis_scale = true;  ///< normalise each principal axis to unit spread (else one scale)
-  int candidate_icp_iterations = 12;
+  int candidate_icp_iterations = 8;
   int affine_iterations = 20;
-  int nonrigid_iterations = 30;
-  int smoothing_start = 60;  ///< Laplacian smoothing passes of the displacement, first iteration
-  int smoothing_end = 4;     ///< ... last iteration (stiffness annealed geometrically)
-  int candidate_samples = 600;
-  int refined_candidates = 1;     ///< best orientations refined fully (lowest residual wins)
+  int candidate_samples = 400;
+  int refined_candidates = 3;  ///< best orientations refined fully (lowest residual wins)
+  /// Candidates whose fitted transforms (4x4, normalised coordinates) differ by less than this
+  /// (Frobenius norm) from one already refined are skipped.
+  double duplicate_tolerance = 0.05;
+  /// Deformation-graph non-rigid ICP: nodes (farthest-point samples), iterations, stiffness
+  /// (smoothness weight relative to the data term) annealed geometrically from start to end,
+  /// rigidity (weight of |A_j - R_j|^2 relative to the smoothness term).
+  int graph_nodes = 120;
+  int graph_samples = 3000;  ///< vertices of each surface in the data term (<= 0: all)
+  int nonrigid_iterations = 25;
+  double stiffness_start = 10.0;
+  double stiffness_end = 0.05;
+  double rigidity = 1.0;
+  /// Local non-rigid ICP after the graph: a per-vertex displacement smoothed by Laplacian passes
+  /// annealed from smoothing_start to smoothing_end over local_iterations.
+  int local_iterations = 8;
+  int smoothing_start = 16;
+  int smoothing_end = 2;
   double normal_agreement = 0.0;  ///< non-rigid pairs need normals with a larger dot product
+  /// Final projection and residual: points compared offset along their normals by this many
+  /// mean edge lengths (the other side of a thin part is then farther away).
+  double normal_offset = 2.0;
 };
 
 struct CorrespondenceOptions {
