@@ -8,6 +8,7 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <regex>
 #include <set>
 #include <string>
 
@@ -118,6 +119,7 @@ struct GeneralizeArgs {
   std::string datasets;
   std::string active;
   std::string select;
+  std::string keep;
   std::string checkpoint;
   bool resume = false;
   bool mpi = false;
@@ -211,14 +213,29 @@ int run_generalize(const GeneralizeArgs& args) {
         in_range.insert(c.id);
   }
   const std::optional<std::set<int>> selected = select_constraints(graph, args.active, args.select);
-  std::vector<int> candidates, outside;
+  // --keep: constraints of the range that always take part in planning and are never removed
+  // (e.g. the contacts that make the task: a planning-only test cannot tell they matter).
+  std::optional<std::regex> keep_re;
+  if (!args.keep.empty()) {
+    try {
+      keep_re = std::regex(args.keep, std::regex::ECMAScript);
+    } catch (const std::regex_error& e) {
+      throw InputError("--keep " + args.keep, std::string("not a regular expression: ") + e.what());
+    }
+  }
+  std::vector<int> candidates, outside, fixed;
   for (const constraints::TaskConstraint* c : graph.all_constraints()) {
     if (!in_range.count(c->id))
       outside.push_back(c->id);
+    else if (keep_re && std::regex_search(c->name(), *keep_re))
+      fixed.push_back(c->id);
     else if (!selected || selected->count(c->id))
       candidates.push_back(c->id);
   }
+  if (keep_re && fixed.empty())
+    throw InputError("--keep " + args.keep, "matches no constraint of the planned arcs");
   std::sort(candidates.begin(), candidates.end());
+  std::sort(fixed.begin(), fixed.end());
   if (candidates.empty())
     throw InputError("--select/--active", "no constraint of the planned arcs selected");
 
@@ -229,12 +246,14 @@ int run_generalize(const GeneralizeArgs& args) {
   eo.planning.goals_per_round = args.goals;
   eo.planning.goal_rounds = args.rounds;
   eo.planning.max_backtracks = args.backtracks;
+  eo.always_active = fixed;
   const generalize::PlanningEvaluator train_eval(graph, train, objects, eo);
   std::optional<generalize::PlanningEvaluator> held_eval;
   if (held) held_eval.emplace(graph, *held, objects, eo);
 
   generalize::SearchOptions so;
   so.population = args.population;
+  so.fixed_ids = fixed;
   so.selection =
       args.selection == "plus" ? generalize::Selection::plus : generalize::Selection::walk;
   so.max_iterations = args.max_iterations;
@@ -334,6 +353,7 @@ int run_generalize(const GeneralizeArgs& args) {
       kept_set.insert(candidates[i]);
     }
   std::vector<int> output_ids = kept;
+  output_ids.insert(output_ids.end(), fixed.begin(), fixed.end());
   output_ids.insert(output_ids.end(), outside.begin(), outside.end());
   constraints::StrategyGraph general = generalize::filter_constraints(graph, output_ids);
   if (result.finished) constraints::save_strategy_graph(general, args.output);
@@ -398,6 +418,9 @@ int run_generalize(const GeneralizeArgs& args) {
   report["wall_time_s"] = result.wall_time;
   report["evaluations_per_s"] = result.wall_time > 0 ? result.evaluations / result.wall_time : 0.0;
   report["time_limited_outcomes"] = result.time_limited_outcomes;
+  core::Json fixed_json = core::Json::array();
+  for (const int id : fixed) fixed_json.push_back({{"id", id}, {"name", names[id]}});
+  report["kept_fixed"] = fixed_json;
   report["options"] = {{"population", so.population},
                        {"selection", args.selection},
                        {"max_iterations", so.max_iterations},
@@ -470,6 +493,9 @@ void register_generalize(CLI::App& app, CommandBody& slot) {
   cmd->add_option("--select", args->select,
                   "Search over the constraints whose name matches (others are left out)");
   cmd->add_option("--active", args->active, "Search over the ids of this {\"active\"} file");
+  cmd->add_option("--keep", args->keep,
+                  "Constraints whose name matches always take part and are never removed (e.g. "
+                  "'^contact\\(right')");
   cmd->add_option("--population", args->population, "States per iteration")->capture_default_str();
   cmd->add_option("--selection", args->selection,
                   "walk: every state moves to its mutant, the best is kept aside (the seed's); "

@@ -37,6 +37,7 @@ ProblemOutcome PlanningEvaluator::evaluate(const std::vector<int>& active_ids, i
   const planning::PlanningWorld& world = *worlds_[static_cast<std::size_t>(problem)];
   planning::StrategyPlanningOptions o = options_.planning;
   o.active_constraints = std::set<int>(active_ids.begin(), active_ids.end());
+  o.active_constraints->insert(options_.always_active.begin(), options_.always_active.end());
   o.seed = seed;
   const planning::StrategyPlan plan = planning::plan_strategy(graph_, world, o);
   ProblemOutcome out;

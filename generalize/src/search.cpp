@@ -292,6 +292,7 @@ struct SearchData {
 core::Json options_fingerprint(const std::vector<int>& candidates, int problem_count,
                                const SearchOptions& o) {
   return {{"candidates", candidates},
+          {"fixed", o.fixed_ids},
           {"problems", problem_count},
           {"seed", o.seed},
           {"population", o.population},
@@ -334,7 +335,7 @@ SearchData read_checkpoint(const std::vector<int>& candidates, int problem_count
       options_fingerprint(candidates, problem_count, o))
     throw InputError(file + ": fingerprint",
                      "the checkpoint was written by a search with other candidates, problems, "
-                     "seed, population, selection, mutation sizes or weights");
+                     "kept constraints, seed, population, selection, mutation sizes or weights");
   const int n = static_cast<int>(candidates.size());
   SearchData d;
   d.iteration = require_field(j, "iteration", file).get<int>();

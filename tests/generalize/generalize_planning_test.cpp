@@ -87,6 +87,27 @@ TEST(GeneralizePlanning, RemovesTheInconsistentConstraintAndHeldOutSuccessRises)
   EXPECT_EQ(s.evaluations, r.evaluations);
 }
 
+// Ids in PlanningEvaluatorOptions::always_active (dexpbd generalize --keep) take part in every
+// run besides the state's: the known answer plans until the inconsistent constraint is kept.
+TEST(GeneralizePlanning, AlwaysActiveConstraintsTakePartInEveryRun) {
+  const World& w = world();
+  const std::vector<int> candidates = {1, 2, 3, 10};
+  const std::vector<bool> all(candidates.size(), true);
+  const PlanningEvaluator free(w.graph, w.train, *w.objects, fast());
+  PlanningEvaluatorOptions keep = fast();
+  keep.always_active = {kSpoonConstraint};
+  const PlanningEvaluator kept(w.graph, w.train, *w.objects, keep);
+  const auto a = make_thread_runner(free, 2);
+  const auto b = make_thread_runner(kept, 2);
+  EXPECT_EQ(evaluate_state(all, candidates, *a, 3, search_options()).successes, 3);
+  const EvaluatedState with = evaluate_state(all, candidates, *b, 3, search_options());
+  EXPECT_EQ(with.successes, 0);
+  bool planned = false;  // the kept constraint appears in the planner's statistics
+  for (const ProblemOutcome& o : with.outcomes)
+    planned = planned || o.statistics.count(kSpoonConstraint);
+  EXPECT_TRUE(planned);
+}
+
 // ------------------------------------------------------------------------------ command line
 
 int run(const std::string& command) { return std::system(command.c_str()); }

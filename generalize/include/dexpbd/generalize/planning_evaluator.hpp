@@ -19,6 +19,9 @@ struct PlanningEvaluatorOptions {
   planning::StrategyPlanningOptions planning = default_planning();
   /// A run counts as a success only when planning::check_plan accepts the plan too.
   bool check = true;
+  /// Constraint ids that take part in every evaluation besides the state's (not searched over:
+  /// `dexpbd generalize --keep`).
+  std::vector<int> always_active;
 
   /// Budgets for reproducible searches: every tree search is bounded by an iteration count
   /// (cbirrt.max_iterations 1500, OMPL baseline not used) and the wall-clock limits are

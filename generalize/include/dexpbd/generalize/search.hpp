@@ -98,6 +98,9 @@ struct SearchOptions {
   int clear_bits = 1;
   int set_bits = 1;
   std::uint64_t seed = 1;
+  /// Ids planned in every state besides the candidates (not searched over); only part of the
+  /// checkpoint's fingerprint here (the evaluator adds them to every run).
+  std::vector<int> fixed_ids;
   /// Written atomically after every iteration when not empty; `resume` continues from it.
   std::filesystem::path checkpoint;
   bool resume = false;
