@@ -636,8 +636,10 @@ class Planner {
       // collision, handed to contact projection again (a few rounds).
       ProjectionOptions po = o.projection;
       po.dofs = a.dofs;
-      auto projector = std::make_shared<Projector>(ev_, a.goal, po);
-      o.repair = [&, projector](const Eigen::VectorXd& q) -> std::optional<Eigen::VectorXd> {
+      // Built on the first repair only: most goal rounds repair nothing.
+      auto projector = std::make_shared<std::optional<Projector>>();
+      o.repair = [&, po, projector](const Eigen::VectorXd& q) -> std::optional<Eigen::VectorXd> {
+        if (!*projector) projector->emplace(ev_, a.goal, po);
         Eigen::VectorXd current = q;
         for (int round = 0; round < kRepairRounds && remaining() > 0.0; ++round) {
           cp.start = a.world.after;
@@ -648,7 +650,7 @@ class Planner {
           if (r.success && collision_free(a, r.q)) return r.q;
           WorldState s = a.world.after;
           s.q = r.q;
-          const ProjectionResult p = projector->project(s, data_, rng_);
+          const ProjectionResult p = (*projector)->project(s, data_, rng_);
           if (!p.success || !robot_.within_limits(p.q)) return std::nullopt;
           if (collision_free(a, p.q)) return p.q;
           current = p.q;

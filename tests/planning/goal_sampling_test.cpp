@@ -112,6 +112,16 @@ class GoalSampling : public ::testing::Test {
     return g;
   }
 
+  // The table scene plus an 8 cm box around the index tip's target: every configuration
+  // satisfying reachable_goal() puts the fingertip inside it.
+  static core::CollisionWorld world_with_box_at_the_tip() {
+    core::CollisionWorld world = core::build_collision_world(f().scene, kDatasets / "objects");
+    const Eigen::Vector3d p_tip = fk(f().q_target, "right_index_tip").translation();
+    world.add_body(core::make_box_body("box", Eigen::Vector3d::Constant(0.08),
+                                       Eigen::Isometry3d(Eigen::Translation3d(p_tip))));
+    return world;
+  }
+
   static GoalSamplingProblem problem(const Goal& g, const core::CollisionWorld& world) {
     GoalSamplingProblem p;
     p.evaluator = f().evaluator.get();
@@ -260,10 +270,7 @@ TEST_F(GoalSampling, UnreachableGoalSetFailsWithStatistics) {
 // the fingertip inside the box.
 TEST_F(GoalSampling, GoalsInsideAnObstacleAreRejected) {
   const Goal g = reachable_goal();
-  core::CollisionWorld world = core::build_collision_world(f().scene, kDatasets / "objects");
-  const Eigen::Vector3d p_tip = fk(f().q_target, "right_index_tip").translation();
-  world.add_body(core::make_box_body("box", Eigen::Vector3d::Constant(0.08),
-                                     Eigen::Isometry3d(Eigen::Translation3d(p_tip))));
+  const core::CollisionWorld world = world_with_box_at_the_tip();
   ASSERT_TRUE(collides(world, f().q_target));
   const GoalSamplingProblem p = problem(g, world);
   GoalSamplingOptions o;
@@ -284,10 +291,7 @@ TEST_F(GoalSampling, GoalsInsideAnObstacleAreRejected) {
 // any goal (a repeated answer is a duplicate).
 TEST_F(GoalSampling, CollidingGoalsGoToTheRepairFunction) {
   const Goal g = reachable_goal();
-  core::CollisionWorld world = core::build_collision_world(f().scene, kDatasets / "objects");
-  const Eigen::Vector3d p_tip = fk(f().q_target, "right_index_tip").translation();
-  world.add_body(core::make_box_body("box", Eigen::Vector3d::Constant(0.08),
-                                     Eigen::Isometry3d(Eigen::Translation3d(p_tip))));
+  const core::CollisionWorld world = world_with_box_at_the_tip();
   ASSERT_FALSE(collides(world, f().q_start));
   const GoalSamplingProblem p = problem(g, world);
   GoalSamplingOptions o;
