@@ -36,6 +36,9 @@ struct PlanArgs {
   bool no_contact_projection = false;
   bool no_goal_repair = false;
   double push_contact_threshold = 0.001;
+  double press_depth = -0.001;
+  double touch_clearance = 0.002;
+  bool no_press_path = false;
   bool no_push_rules = false;
   std::uint64_t seed = 1;
 };
@@ -58,6 +61,9 @@ int run_plan(const PlanArgs& args) {
   o.contact_projection = !args.no_contact_projection;
   o.repair_colliding_goals = !args.no_goal_repair;
   o.push_contact_threshold = args.push_contact_threshold;
+  o.press_depth = args.press_depth;
+  o.touch_clearance = args.touch_clearance;
+  o.press_rides_object = !args.no_press_path;
   if (args.no_push_rules) o.disable_push_rules();
   o.seed = args.seed;
   if (args.projection == "rgd") {
@@ -170,10 +176,24 @@ void register_plan(CLI::App& app, CommandBody& slot) {
                   "predicted pose [m] (0: the contact's own threshold)")
       ->check(CLI::Range(0.0, 0.1))
       ->capture_default_str();
+  cmd->add_option("--press-depth", args->press_depth,
+                  "A press's closing motion stops this far into the pushed object's mesh [m] "
+                  "(negative: short of it)")
+      ->check(CLI::Range(-0.01, 0.01))
+      ->capture_default_str();
+  cmd->add_option("--touch-clearance", args->touch_clearance,
+                  "Goals of an arc that touches an object it does not push keep this far from "
+                  "it [m] (0: off)")
+      ->check(CLI::Range(0.0, 0.05))
+      ->capture_default_str();
+  cmd->add_flag("--no-press-path", args->no_press_path,
+                "Plan pushes by goal sampling and tree search only, not as a press riding with "
+                "the object");
   cmd->add_flag(
       "--no-push-rules", args->no_push_rules,
       "Plan pushes and touches like any contact: 5 mm contact band, sampled targets, goals "
-      "anywhere near the start, touching links pass into the object (for comparison)");
+      "anywhere near the start, touching links pass into the object, no press path, no touch "
+      "clearance (for comparison)");
   cmd->add_option("--seed", args->seed, "Seed of every random choice")->capture_default_str();
   cmd->add_option("--datasets", args->datasets, "datasets folder (default: the nearest one)");
 }

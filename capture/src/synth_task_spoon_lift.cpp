@@ -6,6 +6,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <vector>
 
 #include "dexpbd/core/object.hpp"
 #include "synth_tasks_kit.hpp"
@@ -30,17 +31,29 @@ struct Pivot {
   }
 };
 
-double min_height(const core::TriangleMesh& mesh, const Eigen::Isometry3d& X_WO) {
+// The points the spoon rests on: the vertices of its convex collision pieces, the geometry the
+// robot's physics (simulation/, Bullet) rests it on, so that a demonstrated rest is also a rest
+// there (on the full mesh the upside-down spoon rests rolled by about 3 degrees more); the mesh's
+// vertices when the object has no pieces.
+std::vector<Eigen::Vector3d> support_vertices(const core::ObjectModel& object) {
+  std::vector<Eigen::Vector3d> out;
+  for (const auto& piece : object.convex_pieces)
+    out.insert(out.end(), piece->vertices.begin(), piece->vertices.end());
+  if (out.empty()) out = object.mesh->vertices;
+  return out;
+}
+
+double min_height(const std::vector<Eigen::Vector3d>& vertices, const Eigen::Isometry3d& X_WO) {
   double z = std::numeric_limits<double>::infinity();
-  for (const auto& v : mesh.vertices) z = std::min(z, (X_WO * v).z());
+  for (const auto& v : vertices) z = std::min(z, (X_WO * v).z());
   return z;
 }
 
 // Height of the centre of mass over the object's lowest vertex at orientation R_WO.
-double com_height(const core::TriangleMesh& mesh, const Eigen::Vector3d& p_OCom,
+double com_height(const std::vector<Eigen::Vector3d>& vertices, const Eigen::Vector3d& p_OCom,
                   const Eigen::Matrix3d& R_WO) {
   double z = std::numeric_limits<double>::infinity();
-  for (const auto& v : mesh.vertices) z = std::min(z, (R_WO * (v - p_OCom)).z());
+  for (const auto& v : vertices) z = std::min(z, (R_WO * (v - p_OCom)).z());
   return -z;
 }
 
@@ -48,20 +61,20 @@ double com_height(const core::TriangleMesh& mesh, const Eigen::Vector3d& p_OCom,
 // by the angles that locally minimise the height of the centre of mass over the lowest vertex
 // (compass search). A local minimum is a stable rest on the table: the centre of mass lies above
 // the support polygon.
-Eigen::Matrix3d settle(const core::TriangleMesh& mesh, const Eigen::Vector3d& p_OCom,
+Eigen::Matrix3d settle(const std::vector<Eigen::Vector3d>& vertices, const Eigen::Vector3d& p_OCom,
                        const Eigen::Matrix3d& R_WO, const Eigen::Vector3d& a_W,
                        const Eigen::Vector3d& b_W) {
   auto at = [&](double alpha, double beta) {
     return Eigen::Matrix3d(Eigen::AngleAxisd(alpha, a_W) * Eigen::AngleAxisd(beta, b_W) * R_WO);
   };
   double alpha = 0.0, beta = 0.0, step = deg(2.0);
-  double h = com_height(mesh, p_OCom, R_WO);
+  double h = com_height(vertices, p_OCom, R_WO);
   while (step > 1e-7) {
     bool improved = false;
     const std::array<std::array<double, 2>, 4> moves{
         {{step, 0.0}, {-step, 0.0}, {0.0, step}, {0.0, -step}}};
     for (const auto& d : moves) {
-      const double trial = com_height(mesh, p_OCom, at(alpha + d[0], beta + d[1]));
+      const double trial = com_height(vertices, p_OCom, at(alpha + d[0], beta + d[1]));
       if (trial < h - 1e-12) {
         h = trial;
         alpha += d[0];
@@ -84,6 +97,7 @@ std::unique_ptr<TaskScript> make_spoon_lift(int index, std::mt19937_64& rng,
   const double z_top = table.X_WT.translation().z();
   const HandGeometry right(core::HandSide::kRight), left(core::HandSide::kLeft);
   const Body spoon_body = object_body("spoon", *spoon);
+  const std::vector<Eigen::Vector3d> support = support_vertices(*spoon);
 
   // ---- draws (all variation of the demonstration)
   const double speed = uniform(rng, 0.85, 1.2);
@@ -118,7 +132,7 @@ std::unique_ptr<TaskScript> make_spoon_lift(int index, std::mt19937_64& rng,
   const Eigen::Vector3d u_flat = Eigen::Vector3d(u_O.x(), u_O.y(), 0.0).normalized();
   const Eigen::Vector3d e_flat = Eigen::Vector3d::UnitZ().cross(u_flat);
   const Eigen::Matrix3d R_rest =
-      settle(*spoon->mesh, spoon->p_OCom, Eigen::AngleAxisd(kPi, u_flat).matrix(), e_flat, u_flat);
+      settle(support, spoon->p_OCom, Eigen::AngleAxisd(kPi, u_flat).matrix(), e_flat, u_flat);
   const Eigen::Vector3d u_rest = R_rest * u_O;
   const Eigen::Vector3d u_W0 = rot_z(yaw_dev) * Eigen::Vector3d(0.0, -1.0, 0.0);
   const double yaw = std::atan2(u_W0.y(), u_W0.x()) - std::atan2(u_rest.y(), u_rest.x());
@@ -134,10 +148,9 @@ std::unique_ptr<TaskScript> make_spoon_lift(int index, std::mt19937_64& rng,
   // Support point: the lowest vertex when tipped by the full tilt (the front end of the bowl's
   // support; the tip, curled up, stays clear below the geometric limit of about 16.7 degrees).
   const Eigen::Matrix3d R_tilt = Eigen::AngleAxisd(tilt, pivot.e_W).matrix();
-  const auto& vertices = spoon->mesh->vertices;
-  Eigen::Vector3d p_OP = vertices.front();
+  Eigen::Vector3d p_OP = support.front();
   double lowest = std::numeric_limits<double>::infinity();
-  for (const auto& v : vertices) {
+  for (const auto& v : support) {
     const double z = (R_tilt * (pivot.X_WO0 * v)).z();
     if (z < lowest) {
       lowest = z;
@@ -148,7 +161,7 @@ std::unique_ptr<TaskScript> make_spoon_lift(int index, std::mt19937_64& rng,
   // Height: the spoon's lowest point along the whole pivoting motion touches the table.
   double min_z = std::numeric_limits<double>::infinity();
   for (int i = 0; i <= 20; ++i)
-    min_z = std::min(min_z, min_height(*spoon->mesh, pivot.at(tilt * i / 20.0)));
+    min_z = std::min(min_z, min_height(support, pivot.at(tilt * i / 20.0)));
   const double lift_z = z_top + 0.0002 - min_z;
   pivot.X_WO0.translation().z() += lift_z;
   pivot.p_WP.z() += lift_z;

@@ -94,6 +94,10 @@ class Worker {
         core::set_body_pose(*p.collision_world, coll_, *body, p.start.table->X_WT);
       }
     }
+    for (const auto& [link, body] : p.allowed_contacts) {
+      core::set_link_body_allowed(*p.collision_model, coll_, link,
+                                  *p.collision_world->find_body(body), true);
+    }
   }
 
   void enforce_limits(Eigen::VectorXd& q) const {
@@ -495,6 +499,12 @@ ContactProjectionResult project_contacts(const ContactProjectionProblem& problem
     require(!seen[static_cast<std::size_t>(dof)], where,
             "dofs: index " + std::to_string(dof) + " listed twice");
     seen[static_cast<std::size_t>(dof)] = true;
+  }
+  for (const auto& [link, body] : problem.allowed_contacts) {
+    require(link >= 0 && link < robot.num_links(), where,
+            "allowed_contacts: link index " + std::to_string(link) + " outside the robot");
+    require(problem.collision_world->find_body(body).has_value(), where,
+            "allowed_contacts: no world body named '" + body + "'");
   }
   require(problem.collision_options.padding == 0.0, where,
           "collision_options.padding must be 0: contacts touch at distances below their "

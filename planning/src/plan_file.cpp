@@ -91,6 +91,7 @@ Json to_json(const StrategyPlan& plan) {
     js["max_distance"] = s.max_distance;
     js["planning_time_s"] = s.planning_time;
     js["attempts"] = s.attempts;
+    js["press"] = s.press;
     segments.push_back(js);
   }
   j["segments"] = segments;
@@ -169,6 +170,10 @@ StrategyPlan strategy_plan_from_json(const Json& j, const std::string& where) {
       s.max_distance = field(js, "max_distance", w).get<std::vector<double>>();
       s.planning_time = core::require_number(js, "planning_time_s", w);
       s.attempts = field(js, "attempts", w).get<int>();
+      if (js.contains("press")) {  // optional (plans written before it are not presses)
+        if (!js["press"].is_boolean()) throw InputError(w + ".press", "expected true or false");
+        s.press = js["press"].get<bool>();
+      }
       p.segments.push_back(std::move(s));
     }
     for (const Json& s : field(j, "statistics", where)) {

@@ -10,6 +10,7 @@
 #include <variant>
 
 #include "dexpbd/core/error.hpp"
+#include "dexpbd/core/ik.hpp"
 #include "dexpbd/core/robot_loader.hpp"
 #include "dexpbd/core/se3.hpp"
 #include "dexpbd/planning/contact_projection.hpp"
@@ -33,7 +34,6 @@ constexpr int kRepairRounds = 3;  // contact projection / re-projection rounds o
 double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
-
 
 // "right.index_distal" -> ("right", "index_distal") when the prefix is one of the graph's hands.
 std::optional<std::pair<std::string, std::string>> hand_link_model(const StrategyGraph& graph,
@@ -194,8 +194,9 @@ class Planner {
     std::vector<int> dofs;                          // planned dofs
     // Goal contacts with pushed objects, tightened (pressing()); shared: attempts are copied.
     std::vector<std::shared_ptr<const TaskConstraint>> pressed;
-    int rounds = 0;                                 // goal rounds since the last (re)entry
-    int rounds_total = 0;                           // including earlier entries
+    bool press_tried = false;  // press_path tried (once per entry from the previous arc)
+    int rounds = 0;            // goal rounds since the last (re)entry
+    int rounds_total = 0;      // including earlier entries
     PlanSegment segment;
     WorldState end_state;
     std::string message;
@@ -584,6 +585,35 @@ class Planner {
     const auto t_arc = Clock::now();
     const std::vector<const TaskConstraint*> goal_tasks = pose_contact_only(a.goal_tasks);
     const std::vector<const TaskConstraint*> path_tasks = pose_contact_only(a.sets.path);
+    // A push is first tried as a press that rides with the object (press_path); goal sampling
+    // and the tree search take over when that fails or when a later arc backtracks here.
+    if (!a.press_tried) {
+      a.press_tried = true;
+      std::string why;
+      if (std::optional<std::vector<Eigen::VectorXd>> path = press_path(a, why)) {
+        a.segment.press = true;
+        // The pressing hand rides with the pushed object, which the plan file holds at its
+        // start pose along the segment: the hand's links are exempt from collision checks with
+        // it there (press_path checked them against its interpolated poses).
+        const std::string& object = *a.world.pushed.begin();
+        for (const auto& pc : a.pressed) {
+          const ContactConstraint& k = std::get<ContactConstraint>(pc->value);
+          const auto hl = hand_link_model(graph_, hand_link_model(graph_, k.a) ? k.a : k.b);
+          for (const int link : hand_links(robot_, *hands_.find(hl->first))) {
+            const std::pair<std::string, std::string> pair{robot_.links()[std::size_t(link)].name,
+                                                           object};
+            auto& allowed = a.segment.allowed_contacts;
+            if (std::find(allowed.begin(), allowed.end(), pair) == allowed.end())
+              allowed.push_back(pair);
+          }
+        }
+        finish_arc(a, std::move(*path), t_arc);
+        return true;
+      }
+      if (!why.empty()) a.message = "arc " + std::to_string(arc) + " press: " + why;
+    }
+    a.segment.press = false;
+    a.segment.allowed_contacts = a.world.allowed_names;
     while (true) {
       if (remaining() <= 0.0) {
         ++plan_.wall_clock_stops;
@@ -621,27 +651,249 @@ class Planner {
         continue;
       }
       // Solved: keep the other goals for a later backtrack.
-      a.segment.waypoints = r.path;
       a.goals.erase(a.goals.begin() + r.goal_index);
-      a.segment.planning_time += seconds_since(t_arc);
-      a.end_state = a.world.after;
-      a.end_state.q = r.path.back();
-      // Held objects stay where the hand took them; released ones are free there.
-      core::KinematicData kd(robot_);
-      kd.X_WRoot = a.end_state.X_WRoot;
-      core::forward_kinematics(robot_, kd, a.end_state.q);
-      for (const HeldObject& h : a.world.held) {
-        a.end_state.X_WO[h.object] = kd.X_WL[h.link] * h.X_LO;
-      }
-      a.segment.X_WO_after = a.end_state.X_WO;
-      a.end_state.attached.clear();
-      a.end_state.X_WF_start.clear();
-      record_distances(a);
+      finish_arc(a, r.path, t_arc);
       return true;
     }
     a.segment.planning_time += seconds_since(t_arc);
     if (a.message.empty()) a.message = "arc " + std::to_string(arc) + ": no goal found";
     return false;
+  }
+
+  // The rigid motion M(s) = X_WO(s) X_WO(0)^-1 of a pushed object from its pose at the arc's
+  // start (s = 0) to its predicted pose (s = 1), along the screw (SE(3) geodesic): rotation by
+  // s * angle about the screw axis, translation s * (the part along the axis). For a see-saw
+  // pivot the axis passes through the pivot, which stays put along the whole motion.
+  struct ScrewMotion {
+    Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();
+    double angle = 0.0;
+    Eigen::Vector3d centre = Eigen::Vector3d::Zero();  // the axis point nearest the object
+    Eigen::Vector3d along = Eigen::Vector3d::Zero();   // translation along the axis
+    explicit ScrewMotion(const Eigen::Isometry3d& X_WO0, const Eigen::Isometry3d& X_WO1) {
+      const Eigen::Isometry3d M = X_WO1 * X_WO0.inverse();
+      const Eigen::AngleAxisd aa(M.linear());
+      angle = aa.angle();
+      if (angle < 1e-9) {
+        along = M.translation();
+        return;
+      }
+      axis = aa.axis();
+      // Points c with M c - c = along (parallel to the axis): (R - I) c = -(t_perp), solved
+      // relative to the object's origin p for the axis point nearest it.
+      const Eigen::Vector3d p = X_WO0.translation();
+      const Eigen::Matrix3d A = M.linear() - Eigen::Matrix3d::Identity();
+      const Eigen::Vector3d t = M.translation() + A * p;  // M p - p
+      along = axis.dot(t) * axis;
+      centre = p + A.completeOrthogonalDecomposition().solve(-(t - along));
+    }
+    Eigen::Isometry3d at(double s) const {
+      Eigen::Isometry3d M = Eigen::Isometry3d::Identity();
+      M.linear() = Eigen::AngleAxisd(s * angle, axis).matrix();
+      M.translation() = centre - M.linear() * centre + s * along;
+      return M;
+    }
+  };
+
+  // A press that rides with the pushed object (seed paper 003, "the right hand riding with
+  // it"): from the arc's start the pushing links first close their gap to the object along the
+  // closest-point direction (to press_depth inside its surface), then the hand's palm and the
+  // pushing links follow the object's predicted motion rigidly (ScrewMotion), one IK step per
+  // press_step of contact-point travel. Every waypoint must be within the joint limits and
+  // collision-free against the object at its interpolated pose (pushing links excepted), the
+  // path constraints must hold along it and the goal constraints at its end. Returns nullopt
+  // (and why) otherwise, or when the arc is no single-object push by free hands.
+  std::optional<std::vector<Eigen::VectorXd>> press_path(const ArcAttempt& a, std::string& why) {
+    if (!options_.press_rides_object || a.world.pushed.size() != 1 || !a.world.held.empty() ||
+        a.pressed.empty())
+      return std::nullopt;
+    std::string first;
+    for (const bool palm_rides : {false, true}) {
+      auto p = press_path(a, palm_rides, why);
+      if (p) return p;
+    }
+    return std::nullopt;
+  }
+  std::optional<std::vector<Eigen::VectorXd>> press_path(const ArcAttempt& a, bool palm_rides,
+                                                         std::string& why) {
+    const std::string& object = *a.world.pushed.begin();
+    const Eigen::Isometry3d X_WO0 = a.world.before.X_WO.at(object);
+    const Eigen::Isometry3d X_WO1 = a.world.after.X_WO.at(object);
+    const Eigen::VectorXd& q0 = a.world.before.q;
+    core::KinematicData kd(robot_);
+    kd.X_WRoot = a.world.before.X_WRoot;
+    core::forward_kinematics(robot_, kd, q0);
+    // Targets: each pushing link (position) and its hand's palm (pose), with the closing shift.
+    struct Target {
+      int frame = -1;
+      bool pose = false;
+      Eigen::Isometry3d X_WF0;
+      Eigen::Vector3d shift = Eigen::Vector3d::Zero();
+    };
+    std::vector<Target> targets;
+    double closing = 0.0;
+    for (const auto& pc : a.pressed) {
+      const ContactConstraint& k = std::get<ContactConstraint>(pc->value);
+      const bool a_side = hand_link_model(graph_, k.a).has_value();
+      const auto hl = hand_link_model(graph_, a_side ? k.a : k.b);
+      const core::HandCorrespondence* h = hands_.find(hl->first);
+      const auto link = h != nullptr ? h->links.find(hl->second) : decltype(h->links.end()){};
+      const auto palm = h != nullptr ? h->links.find("palm") : decltype(h->links.end()){};
+      if (h == nullptr || link == h->links.end() || palm == h->links.end()) {
+        why = "no robot link or palm for " + (a_side ? k.a : k.b);
+        return std::nullopt;
+      }
+      const auto e = ev_.evaluate(k, a.world.before, data_, false);
+      Eigen::Vector3d u = a_side ? e.p_WB - e.p_WA : e.p_WA - e.p_WB;  // link -> object
+      if (u.norm() < 1e-6) {
+        why = "no closest-point direction for " + k.a + " / " + k.b;
+        return std::nullopt;
+      }
+      u.normalize();
+      const double depth = e.contact_distance + options_.press_depth;
+      const Eigen::Vector3d shift =
+          depth > 0.0 ? Eigen::Vector3d(depth * u) : Eigen::Vector3d::Zero();
+      closing = std::max(closing, shift.norm());
+      const int lf = robot_.frame_index(link->second);
+      const int pf = robot_.frame_index(palm->second);
+      targets.push_back({lf, false, core::frame_pose(robot_, kd, lf), shift});
+      const auto same_palm = [&](const Target& t) { return t.pose && t.frame == pf; };
+      if (std::none_of(targets.begin(), targets.end(), same_palm))
+        targets.push_back({pf, true, core::frame_pose(robot_, kd, pf), shift});
+    }
+    // The pressing hands' other fingers (dofs supporting no pushing link): they may move out
+    // of the way when the press brings them into collision.
+    std::vector<int> free_fingers;
+    for (const auto& pc : a.pressed) {
+      const ContactConstraint& k = std::get<ContactConstraint>(pc->value);
+      const auto hl = hand_link_model(graph_, hand_link_model(graph_, k.a) ? k.a : k.b);
+      const core::HandCorrespondence* h = hands_.find(hl->first);
+      for (const std::string& joint : h->finger_dofs) {
+        const auto dof = robot_.find_dof(joint);
+        if (!dof || std::count(free_fingers.begin(), free_fingers.end(), *dof)) continue;
+        bool pushes = false;
+        for (const Target& t : targets) {
+          for (const int j : robot_.support_joints(robot_.frames()[t.frame].link))
+            pushes = pushes || (!t.pose && robot_.joints()[std::size_t(j)].dof == *dof);
+        }
+        if (!pushes) free_fingers.push_back(*dof);
+      }
+    }
+    const ScrewMotion screw(X_WO0, X_WO1);
+    double travel = 0.0;  // largest target travel of the ride
+    for (const Target& t : targets)
+      travel =
+          std::max(travel, (screw.at(1.0) * t.X_WF0.translation() - t.X_WF0.translation()).norm());
+    const int n_close =
+        closing > 0.0 ? std::max(1, int(std::ceil(closing / options_.press_step))) : 0;
+    const int n_ride = std::max(2, int(std::ceil(travel / options_.press_step)));
+
+    core::IkSolver ik(robot_);
+    core::IkOptions io;
+    io.dofs = a.dofs;
+    io.max_restarts = 0;
+    io.max_iterations = 100;
+    Projector path_check(ev_, a.path), goal_check(ev_, a.goal);
+    const double tolerance = options_.goal_sampling.projection.tolerance;
+    std::vector<Eigen::VectorXd> path{q0};
+    Eigen::VectorXd q = q0;
+    std::vector<core::IkTarget> ik_targets(targets.size());
+    for (int i = 1; i <= n_close + n_ride; ++i) {
+      const double close = n_close > 0 ? std::min(1.0, double(i) / n_close) : 1.0;
+      const double s = i <= n_close ? 0.0 : double(i - n_close) / n_ride;
+      const Eigen::Isometry3d M = screw.at(s);
+      for (std::size_t j = 0; j < targets.size(); ++j) {
+        core::IkTarget& t = ik_targets[j];
+        t.frame = targets[j].frame;
+        Eigen::Isometry3d X = targets[j].X_WF0;
+        X.translation() += close * targets[j].shift;
+        t.X_WT = targets[j].pose && !palm_rides ? targets[j].X_WF0 : M * X;
+        t.position_only = !targets[j].pose;
+      }
+      const core::IkResult r = ik.solve(kd, ik_targets, q, io);
+      if (r.max_position_error > options_.press_step * 0.5) {
+        why = "the hand cannot follow the object (IK " +
+              std::to_string(r.max_position_error * 1e3) + " mm off at step " + std::to_string(i) +
+              ")";
+        return std::nullopt;
+      }
+      q = r.q;
+      WorldState st = a.world.before;
+      st.X_WO[object] = M * X_WO0;
+      internal::StateCollision collision(world_.collision_model(), world_.collision_world(), st,
+                                         a.world.touch_links, a.world.allowed,
+                                         core::CollisionOptions{});
+      if (!robot_.within_limits(q)) {
+        why =
+            "joint limits at step " + std::to_string(i) + " of " + std::to_string(n_close + n_ride);
+        return std::nullopt;
+      }
+      if (!collision.free(q) && !free_fingers.empty()) {
+        // Other fingers in the way: penetration removal with their dofs only (the pushing
+        // links and the palm keep their targets).
+        ContactProjectionProblem cp;
+        cp.evaluator = &ev_;
+        cp.start = st;
+        cp.start.q = q;
+        cp.dofs = free_fingers;
+        cp.collision_model = &world_.collision_model();
+        cp.collision_world = &world_.collision_world();
+        for (const auto& [link, body] : a.world.allowed)
+          cp.allowed_contacts.emplace_back(link, body);
+        const ContactProjectionResult r2 = project_contacts(cp);
+        if (r2.success) q = r2.q;
+      }
+      if (!collision.free(q)) {
+        const core::CollisionReport report = core::collide_all(
+            world_.collision_model(), world_.collision_world(), collision.data(), {});
+        why = "collision at step " + std::to_string(i) + " of " + std::to_string(n_close + n_ride);
+        if (!report.pairs.empty()) {
+          why += ": " + report.pairs[0].name_a + " <-> " + report.pairs[0].name_b + " (" +
+                 std::to_string(report.pairs[0].penetration_depth * 1e3) + " mm)";
+        }
+        return std::nullopt;
+      }
+      WorldState ps = a.world.before;
+      ps.q = q;
+      const std::vector<double> d = path_check.distances(ps, data_);
+      for (std::size_t c = 0; c < d.size(); ++c) {
+        if (d[c] > tolerance) {
+          why = "path constraint " + pose_contact_only(a.sets.path)[c]->name() + " off by " +
+                std::to_string(d[c]) + " at step " + std::to_string(i);
+          return std::nullopt;
+        }
+      }
+      path.push_back(q);
+    }
+    WorldState gs = a.world.after;
+    gs.q = q;
+    const std::vector<double> d = goal_check.distances(gs, data_);
+    for (std::size_t c = 0; c < d.size(); ++c) {
+      if (d[c] > tolerance) {
+        why = "goal constraint " + pose_contact_only(a.goal_tasks)[c]->name() + " off by " +
+              std::to_string(d[c]);
+        return std::nullopt;
+      }
+    }
+    return path;
+  }
+
+  // The arc's segment and end state from its path.
+  void finish_arc(ArcAttempt& a, std::vector<Eigen::VectorXd> path, Clock::time_point t_arc) {
+    a.segment.waypoints = std::move(path);
+    a.segment.planning_time += seconds_since(t_arc);
+    a.end_state = a.world.after;
+    a.end_state.q = a.segment.waypoints.back();
+    // Held objects stay where the hand took them; released ones are free there.
+    core::KinematicData kd(robot_);
+    kd.X_WRoot = a.end_state.X_WRoot;
+    core::forward_kinematics(robot_, kd, a.end_state.q);
+    for (const HeldObject& h : a.world.held) {
+      a.end_state.X_WO[h.object] = kd.X_WL[h.link] * h.X_LO;
+    }
+    a.segment.X_WO_after = a.end_state.X_WO;
+    a.end_state.attached.clear();
+    a.end_state.X_WF_start.clear();
+    record_distances(a);
   }
 
   void sample(ArcAttempt& a, const std::vector<const TaskConstraint*>& goal_tasks) {
@@ -718,6 +970,67 @@ class Planner {
     // Contact projection of the (collision-free) goals' contacts; not for arcs that hold an
     // object (their contacts hold by the attachment).
     if (options_.contact_projection && !a.goals.empty() && a.world.held.empty()) contact_project(a);
+    if (!a.goals.empty()) keep_touch_clearance(a);
+  }
+
+  // Goals of an arc that touches an object without pushing it, and whose next arc does not hold
+  // it (a reach before a press), stop touch_clearance short of the object: hand links within
+  // that distance of it are moved straight away from it (Newton steps on the contact distance,
+  // the smallest motion along its gradient), then every goal constraint and collision is checked
+  // again (goals that fail are dropped). The press then starts with a straight closing motion
+  // instead of the reach brushing the object at the end of a free motion.
+  void keep_touch_clearance(ArcAttempt& a) {
+    const double clearance = options_.touch_clearance;
+    const int arc = a.segment.arc;
+    if (clearance <= 0.0 || !a.world.pushed.empty() || a.world.touched.empty() ||
+        !a.world.held.empty())
+      return;
+    const auto next_held = arc + 1 < static_cast<int>(graph_.arcs.size())
+                               ? held_by(arc + 1)
+                               : std::map<std::string, std::string>{};
+    std::vector<const ContactConstraint*> touching;
+    for (const ProjectionConstraint& pc : a.goal) {
+      const auto* k = std::get_if<const ContactConstraint*>(&pc);
+      if (k == nullptr) continue;
+      const bool a_hand = hand_link_model(graph_, (*k)->a).has_value();
+      const bool b_hand = hand_link_model(graph_, (*k)->b).has_value();
+      if (a_hand == b_hand) continue;
+      const std::string& object = a_hand ? (*k)->b : (*k)->a;
+      if (a.world.touched.count(object) && !next_held.count(object) && (*k)->threshold > clearance)
+        touching.push_back(*k);
+    }
+    if (touching.empty()) return;
+    Projector goal_check(ev_, a.goal);
+    const double tolerance = options_.goal_sampling.projection.tolerance;
+    std::vector<Eigen::VectorXd> kept;
+    for (const Eigen::VectorXd& q0 : a.goals) {
+      WorldState st = a.world.after;
+      st.q = q0;
+      for (int it = 0; it < 5; ++it) {
+        bool moved = false;
+        for (const ContactConstraint* k : touching) {
+          const auto e = ev_.evaluate(*k, st, data_, true);
+          const double target = 0.5 * (clearance + k->threshold);
+          Eigen::VectorXd g = Eigen::VectorXd::Zero(e.gradient.size());  // on the planned dofs
+          for (const int d : a.dofs) g[d] = e.gradient[d];
+          if (e.contact_distance >= clearance || g.squaredNorm() < 1e-12) continue;
+          st.q += g * ((target - e.contact_distance) / g.squaredNorm());
+          robot_.clamp_to_limits(st.q);
+          moved = true;
+        }
+        if (!moved) break;
+      }
+      bool ok = true;
+      for (const ContactConstraint* k : touching)
+        ok = ok && ev_.evaluate(*k, st, data_, false).contact_distance >= 0.9 * clearance;
+      for (const double d : goal_check.distances(st, data_)) ok = ok && d <= tolerance;
+      if (ok && collision_free(a, st.q)) kept.push_back(st.q);
+    }
+    if (kept.empty()) {
+      a.message = "arc " + std::to_string(arc) + ": no goal keeps " +
+                  std::to_string(clearance * 1e3) + " mm clear of the object it touches";
+    }
+    a.goals = std::move(kept);
   }
 
   // The planner's own collision rules at the goal (allowed contacts, held objects).

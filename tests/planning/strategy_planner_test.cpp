@@ -187,6 +187,29 @@ class StrategyPlanner : public ::testing::Test {
     return g;
   }
 
+  // Arc 0 to node 1: the right index tip within 6 cm of a point 6 cm from the bottle's centre
+  // of mass towards the robot (horizontally), and the right index distal link touching the
+  // bottle. Optionally the bottle's com frame and the horizontal unit vector towards the robot.
+  static StrategyGraph bottle_touch_graph(Eigen::Isometry3d* X_WF_out = nullptr,
+                                          Eigen::Vector3d* towards_out = nullptr) {
+    const core::SceneObject& bottle = *f().scene.find_object("mustard_bottle");
+    const auto model = f().objects->get(bottle.object);
+    const Eigen::Isometry3d X_WF = bottle.X_WO * model->frame("com").X_OF;
+    Eigen::Vector3d towards = f().scene.robot->X_WB.translation() - X_WF.translation();
+    towards.z() = 0.0;
+    towards.normalize();
+    const Eigen::Vector3d p_W = X_WF.translation() + 0.06 * towards;
+    StrategyGraph g = f().base;
+    add_step(
+        g, {above_table(10)},
+        {pose_tc(1, PoseQuantity::kPosition, hand_frame("index_tip"),
+                 object_frame("mustard_bottle", "com"), SphereRegion(X_WF.inverse() * p_W, 0.06)),
+         contact_tc(2, "right.index_distal", "mustard_bottle")});
+    if (X_WF_out != nullptr) *X_WF_out = X_WF;
+    if (towards_out != nullptr) *towards_out = towards;
+    return g;
+  }
+
   static StrategyPlanningOptions options(std::uint64_t seed, double time_limit = 20.0) {
     StrategyPlanningOptions o;
     o.seed = seed;
@@ -351,20 +374,7 @@ TEST_F(StrategyPlanner, InconsistentConstraintFailsAndIsBlamed) {
 }
 
 TEST_F(StrategyPlanner, RelativeToObjectWithContact) {
-  // Node 1: the right index tip within 6 cm of a point 6 cm from the bottle's centre of mass
-  // towards the robot (horizontally), and the right index distal link touching the bottle.
-  const core::SceneObject& bottle = *f().scene.find_object("mustard_bottle");
-  const auto model = f().objects->get(bottle.object);
-  const Eigen::Isometry3d X_WF = bottle.X_WO * model->frame("com").X_OF;
-  Eigen::Vector3d towards = f().scene.robot->X_WB.translation() - X_WF.translation();
-  towards.z() = 0.0;
-  const Eigen::Vector3d p_W = X_WF.translation() + 0.06 * towards.normalized();
-  StrategyGraph g = f().base;
-  add_step(
-      g, {above_table(10)},
-      {pose_tc(1, PoseQuantity::kPosition, hand_frame("index_tip"),
-               object_frame("mustard_bottle", "com"), SphereRegion(X_WF.inverse() * p_W, 0.06)),
-       contact_tc(2, "right.index_distal", "mustard_bottle")});
+  StrategyGraph g = bottle_touch_graph();
   constraints::validate(g, "contact graph");
   StrategyPlanningOptions o = options(3, 25.0);
   o.goal_sampling.random_radius = 1.0;
@@ -391,6 +401,80 @@ TEST_F(StrategyPlanner, RelativeToObjectWithContact) {
   EXPECT_LE(e.contact_distance, 0.005);
   EXPECT_LE(e.distance, 1e-3);
   EXPECT_FALSE(f().collides(st.q));
+}
+
+// A reach that touches the bottle, then a push of 1 cm away from the robot (the target node's
+// bottle pose relative to its start): the reach stops touch_clearance short of the bottle, the
+// push is planned as a press riding with it (closing, then the hand follows the bottle's
+// predicted motion), its waypoints pass the independent checks, the pushing link moves with
+// the bottle and ends at press_depth from it at its predicted pose; with the press path off the
+// same push is planned by goal sampling and tree search.
+TEST_F(StrategyPlanner, PushIsPlannedAsAPressThatRidesWithTheObject) {
+  Eigen::Isometry3d X_WF;
+  Eigen::Vector3d towards;
+  StrategyGraph g = bottle_touch_graph(&X_WF, &towards);
+  FrameRef start = object_frame("mustard_bottle", "com");
+  start.start = true;
+  const Eigen::Vector3d push_F = X_WF.linear().transpose() * (-0.01 * towards);
+  add_step(g, {above_table(11), contact_tc(20, "right.index_distal", "mustard_bottle")},
+           {contact_tc(21, "right.index_distal", "mustard_bottle"),
+            pose_tc(22, PoseQuantity::kPosition, object_frame("mustard_bottle", "com"), start,
+                    cube(push_F, 0.002)),
+            pose_tc(23, PoseQuantity::kOrientation, object_frame("mustard_bottle", "com"), start,
+                    cube(Eigen::Vector3d::Zero(), 0.02))});
+  constraints::validate(g, "push graph");
+  StrategyPlanningOptions o = options(3, 40.0);
+  o.goal_sampling.random_radius = 1.0;
+  const StrategyPlan plan = plan_strategy(g, *f().world, o);
+  ASSERT_TRUE(plan.success) << plan.message;
+  verify_plan(plan, g);
+  ASSERT_EQ(plan.segments.size(), 2u);  // the scene's start satisfies arc 0: no approach
+  const PlanSegment& reach = plan.segments[0];
+  const PlanSegment& push = plan.segments[1];
+  EXPECT_FALSE(reach.press);
+  EXPECT_TRUE(push.press);
+  // The bottle's predicted motion: 1 cm away from the robot.
+  const Eigen::Vector3d moved = push.X_WO_after.at("mustard_bottle").translation() -
+                                push.X_WO.at("mustard_bottle").translation();
+  EXPECT_NEAR(moved.dot(-towards), 0.01, 1e-3);
+
+  constraints::EvaluationData data(*f().robot);
+  const ContactConstraint& touch = std::get<ContactConstraint>(g.nodes[1].constraints[1].value);
+  const auto gap = [&](const PlanSegment& s, const Eigen::VectorXd& q, bool after) {
+    constraints::WorldState st;
+    st.q = q;
+    st.X_WRoot = f().scene.robot->X_WB;
+    st.X_WO = after ? s.X_WO_after : s.X_WO;
+    st.table = f().scene.table;
+    data.fk_valid = false;
+    return f().world->evaluator().evaluate(touch, st, data, false).contact_distance;
+  };
+  // The reach stops short of the bottle (touch_clearance 2 mm, within the 5 mm threshold).
+  EXPECT_GE(gap(reach, reach.waypoints.back(), false), 0.9 * o.touch_clearance);
+  EXPECT_LE(gap(reach, reach.waypoints.back(), false), 0.005);
+  // The press ends press_depth from the bottle at its predicted pose (1 mm short by default).
+  EXPECT_NEAR(gap(push, push.waypoints.back(), true), -o.press_depth, 5e-4);
+  // Waypoints at most press_step apart (pushing link), and the link moves with the bottle: its
+  // motion away from the robot over the press is the closing plus the bottle's 1 cm.
+  const std::string link = f().hand_map.find("right")->links.at("index_distal");
+  for (std::size_t k = 1; k < push.waypoints.size(); ++k) {
+    const double step = (f().link_pose(push.waypoints[k], link).translation() -
+                         f().link_pose(push.waypoints[k - 1], link).translation())
+                            .norm();
+    EXPECT_LE(step, 1.5 * o.press_step) << "waypoint " << k;
+  }
+  const Eigen::Vector3d d_link = f().link_pose(push.waypoints.back(), link).translation() -
+                                 f().link_pose(push.waypoints.front(), link).translation();
+  const double closing = gap(push, push.waypoints.front(), false) + o.press_depth;
+  EXPECT_GT(d_link.dot(-towards), 0.01 - 1e-3);
+  EXPECT_LT(d_link.norm(), 0.01 + std::max(closing, 0.0) + 1e-3);
+
+  // The press path off: goal sampling and the tree search plan the same push.
+  StrategyPlanningOptions off = o;
+  off.press_rides_object = false;
+  const StrategyPlan searched = plan_strategy(g, *f().world, off);
+  ASSERT_TRUE(searched.success) << searched.message;
+  EXPECT_FALSE(searched.segments.back().press);
 }
 
 TEST_F(StrategyPlanner, HeldSpoonMovesWithTheHand) {

@@ -20,6 +20,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "dexpbd/constraints/evaluation.hpp"
@@ -49,6 +50,9 @@ struct ContactProjectionProblem {
   std::vector<int> dofs;
   const core::CollisionModel* collision_model = nullptr;  ///< required, the evaluator's robot
   const core::CollisionWorld* collision_world = nullptr;  ///< required
+  /// (robot link, world body name) pairs left out of every collision query: links meant to be
+  /// inside a body (a pushing fingertip pressed into the object it pushes).
+  std::vector<std::pair<int, std::string>> allowed_contacts;
   /// Self/world switches of every collision query (padding must be 0 here: the contacts are
   /// meant to touch).
   core::CollisionOptions collision_options;
@@ -125,9 +129,10 @@ struct ContactProjectionResult {
 
 /// Runs the three stages from problem.start. Throws InputError for a null evaluator, collision
 /// model or world, a null contact or check constraint, a contact model the evaluator cannot
-/// resolve, a start q of the wrong size, dofs out of range or repeated, positive collision
-/// padding, or invalid options. Failure of a stage (penetration that the dofs cannot remove,
-/// an unreachable contact, a violated check) is reported in the result, never thrown.
+/// resolve, a start q of the wrong size, dofs out of range or repeated, an allowed contact
+/// naming a link out of range or a body the world lacks, positive collision padding, or invalid
+/// options. Failure of a stage (penetration that the dofs cannot remove, an unreachable contact, a
+/// violated check) is reported in the result, never thrown.
 ContactProjectionResult project_contacts(const ContactProjectionProblem& problem,
                                          const ContactProjectionOptions& options = {});
 

@@ -126,13 +126,35 @@ struct StrategyPlanningOptions {
   /// surface (the contact's threshold is a band outside it), so the path of a reach cannot
   /// sweep through the object and shove it before the press.
   bool touch_without_penetration = true;
-  /// Turns the four push rules above off (pushes planned like any contact; for comparison,
+  /// An arc that pushes one object with free hands is first planned as a press that rides with
+  /// it: the pushing links close their gap to the object, then the palm and the pushing links
+  /// follow the object's predicted motion rigidly (IK per press_step of travel), as the
+  /// demonstrator's hand did; checked like any path (limits, collisions, path and goal
+  /// constraints). Goal sampling and the tree search take over when it fails. A free motion
+  /// between two press goals shoves a light object sideways (docs/strategy_planning.md, "Pushes").
+  bool press_rides_object = true;
+  /// Where the closing motion stops the pushing links [m], measured into the object's surface
+  /// (its full mesh; negative: short of it). The default stops 1 mm short: the physics rests
+  /// and presses on convex pieces and links inflated by a 0.5 mm collision margin each, so the
+  /// pads meet about there (measured on the spoon: the handle rises 8-20 % more than
+  /// demonstrated at -1 mm, 27-39 % more at +0.5 mm; docs/simulation.md).
+  double press_depth = -0.001;
+  /// Largest motion of a press target between two waypoints [m].
+  double press_step = 0.001;
+  /// Goals of an arc that touches an object without pushing or then holding it (the reach before
+  /// a press) keep the touching hand links this far from it [m] (within the contact's
+  /// threshold): the press's closing motion then makes the contact, straight, instead of the
+  /// end of the reach's free motion brushing (and shoving) a light object. 0: off.
+  double touch_clearance = 0.002;
+  /// Turns the six push rules above off (pushes planned like any contact; for comparison,
   /// `--no-push-rules`).
   void disable_push_rules() {
     push_contact_threshold = 0.0;
     centre_push_targets = false;
     push_random_radius = goal_sampling.random_radius;
     touch_without_penetration = false;
+    press_rides_object = false;
+    touch_clearance = 0.0;
   }
   /// The planner's components; their seeds are overwritten by draws from `seed`. Goal
   /// sampling draws near the arc's start by default (random_radius 0.5 rad).
@@ -187,6 +209,9 @@ struct PlanSegment {
   std::vector<double> max_distance;
   double planning_time = 0.0;  ///< [s] goal sampling + tree search + shortcut, all attempts
   int attempts = 0;            ///< goal rounds used (including those before a backtrack)
+  /// Planned as a press riding with the pushed object (StrategyPlanningOptions::
+  /// press_rides_object), not by goal sampling and tree search.
+  bool press = false;
 };
 
 /// Per task constraint: projection attempts and failures over the whole run (goal sampling,
