@@ -707,13 +707,16 @@ class Planner {
         a.pressed.empty())
       return std::nullopt;
     std::string first;
-    for (const bool palm_rides : {false, true}) {
-      auto p = press_path(a, palm_rides, why);
+    for (const PalmMotion palm : {PalmMotion::kHeld, PalmMotion::kRides, PalmMotion::kFree}) {
+      auto p = press_path(a, palm, why);
       if (p) return p;
     }
     return std::nullopt;
   }
-  std::optional<std::vector<Eigen::VectorXd>> press_path(const ArcAttempt& a, bool palm_rides,
+  // The palm during a press: held where it is (the finger alone presses), riding rigidly with
+  // the object, or free (IK moves it as the pushing links need).
+  enum class PalmMotion { kHeld, kRides, kFree };
+  std::optional<std::vector<Eigen::VectorXd>> press_path(const ArcAttempt& a, PalmMotion palm,
                                                          std::string& why) {
     const std::string& object = *a.world.pushed.begin();
     const Eigen::Isometry3d X_WO0 = a.world.before.X_WO.at(object);
@@ -796,18 +799,21 @@ class Planner {
     const double tolerance = options_.goal_sampling.projection.tolerance;
     std::vector<Eigen::VectorXd> path{q0};
     Eigen::VectorXd q = q0;
-    std::vector<core::IkTarget> ik_targets(targets.size());
+    std::vector<core::IkTarget> ik_targets;
     for (int i = 1; i <= n_close + n_ride; ++i) {
       const double close = n_close > 0 ? std::min(1.0, double(i) / n_close) : 1.0;
       const double s = i <= n_close ? 0.0 : double(i - n_close) / n_ride;
       const Eigen::Isometry3d M = screw.at(s);
-      for (std::size_t j = 0; j < targets.size(); ++j) {
-        core::IkTarget& t = ik_targets[j];
-        t.frame = targets[j].frame;
-        Eigen::Isometry3d X = targets[j].X_WF0;
-        X.translation() += close * targets[j].shift;
-        t.X_WT = targets[j].pose && !palm_rides ? targets[j].X_WF0 : M * X;
-        t.position_only = !targets[j].pose;
+      ik_targets.clear();
+      for (const Target& target : targets) {
+        if (target.pose && palm == PalmMotion::kFree) continue;
+        core::IkTarget t;
+        t.frame = target.frame;
+        Eigen::Isometry3d X = target.X_WF0;
+        X.translation() += close * target.shift;
+        t.X_WT = target.pose && palm == PalmMotion::kHeld ? target.X_WF0 : M * X;
+        t.position_only = !target.pose;
+        ik_targets.push_back(t);
       }
       const core::IkResult r = ik.solve(kd, ik_targets, q, io);
       if (r.max_position_error > options_.press_step * 0.5) {
