@@ -130,8 +130,9 @@ struct StrategyPlanningOptions {
   /// it: the pushing links close their gap to the object, then follow the object's predicted
   /// motion rigidly (IK per press_step of travel), as the demonstrator's hand did, with the palm
   /// held, riding with the object, or free (tried in that order); checked like any path
-  /// (limits, collisions, path and goal constraints). Goal sampling and the tree search take over when it fails. A free motion
-  /// between two press goals shoves a light object sideways (docs/strategy_planning.md, "Pushes").
+  /// (limits, collisions, path and goal constraints). Goal sampling and the tree search take over
+  /// when it fails. A free motion between two press goals shoves a light object sideways
+  /// (docs/strategy_planning.md, "Pushes").
   bool press_rides_object = true;
   /// Where the closing motion stops the pushing links [m], measured into the object's surface
   /// (its full mesh; negative: short of it). The default stops 1 mm short: the physics rests
