@@ -134,11 +134,12 @@ struct StrategyPlanningOptions {
   /// when it fails. A free motion between two press goals shoves a light object sideways
   /// (docs/strategy_planning.md, "Pushes").
   bool press_rides_object = true;
-  /// Where the closing motion stops the pushing links [m], measured into the object's surface
-  /// (its full mesh; negative: short of it). The default stops 1 mm short: the physics rests
-  /// and presses on convex pieces and links inflated by a 0.5 mm collision margin each, so the
-  /// pads meet about there (measured on the spoon: the handle rises 8-20 % more than
-  /// demonstrated at -1 mm, 27-39 % more at +0.5 mm; docs/simulation.md).
+  /// Where the closing motion stops the pushing links [m], measured into the object's contact
+  /// geometry (the evaluator's: convex pieces unless PlanningWorld's full_mesh_contacts;
+  /// negative: short of it). The default stops 1 mm short: the physics inflates the convex
+  /// pieces and the links by a 0.5 mm collision margin each, so the pads meet about there
+  /// (measured on the spoon: the handle rises 8-21 % more than demonstrated at -1 mm, 27-39 %
+  /// more at +0.5 mm; docs/simulation.md).
   double press_depth = -0.001;
   /// Largest motion of a press target between two waypoints [m].
   double press_step = 0.001;
