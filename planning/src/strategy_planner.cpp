@@ -598,8 +598,7 @@ class Planner {
         const std::string& object = *a.world.pushed.begin();
         for (const auto& pc : a.pressed) {
           const ContactConstraint& k = std::get<ContactConstraint>(pc->value);
-          const auto hl = hand_link_model(graph_, hand_link_model(graph_, k.a) ? k.a : k.b);
-          for (const int link : hand_links(robot_, *hands_.find(hl->first))) {
+          for (const int link : hand_links(robot_, *pressing_hand(k).hand)) {
             const std::pair<std::string, std::string> pair{robot_.links()[std::size_t(link)].name,
                                                            object};
             auto& allowed = a.segment.allowed_contacts;
@@ -658,6 +657,22 @@ class Planner {
     a.segment.planning_time += seconds_since(t_arc);
     if (a.message.empty()) a.message = "arc " + std::to_string(arc) + ": no goal found";
     return false;
+  }
+
+  // The hand side of a contact between a hand link and an object: the hand's correspondence
+  // (nullptr when the hand map lacks it), the hand link's name in it, and whether it is side a.
+  struct PressingHand {
+    const core::HandCorrespondence* hand = nullptr;
+    std::string link;
+    bool a_side = true;
+  };
+  PressingHand pressing_hand(const ContactConstraint& k) const {
+    PressingHand p;
+    p.a_side = hand_link_model(graph_, k.a).has_value();
+    const auto hl = hand_link_model(graph_, p.a_side ? k.a : k.b);
+    p.hand = hands_.find(hl->first);
+    p.link = hl->second;
+    return p;
   }
 
   // The rigid motion M(s) = X_WO(s) X_WO(0)^-1 of a pushed object from its pose at the arc's
@@ -736,10 +751,10 @@ class Planner {
     double closing = 0.0;
     for (const auto& pc : a.pressed) {
       const ContactConstraint& k = std::get<ContactConstraint>(pc->value);
-      const bool a_side = hand_link_model(graph_, k.a).has_value();
-      const auto hl = hand_link_model(graph_, a_side ? k.a : k.b);
-      const core::HandCorrespondence* h = hands_.find(hl->first);
-      const auto link = h != nullptr ? h->links.find(hl->second) : decltype(h->links.end()){};
+      const PressingHand ph = pressing_hand(k);
+      const bool a_side = ph.a_side;
+      const core::HandCorrespondence* h = ph.hand;
+      const auto link = h != nullptr ? h->links.find(ph.link) : decltype(h->links.end()){};
       const auto palm = h != nullptr ? h->links.find("palm") : decltype(h->links.end()){};
       if (h == nullptr || link == h->links.end() || palm == h->links.end()) {
         why = "no robot link or palm for " + (a_side ? k.a : k.b);
@@ -768,9 +783,7 @@ class Planner {
     std::vector<int> free_fingers;
     for (const auto& pc : a.pressed) {
       const ContactConstraint& k = std::get<ContactConstraint>(pc->value);
-      const auto hl = hand_link_model(graph_, hand_link_model(graph_, k.a) ? k.a : k.b);
-      const core::HandCorrespondence* h = hands_.find(hl->first);
-      for (const std::string& joint : h->finger_dofs) {
+      for (const std::string& joint : pressing_hand(k).hand->finger_dofs) {
         const auto dof = robot_.find_dof(joint);
         if (!dof || std::count(free_fingers.begin(), free_fingers.end(), *dof)) continue;
         bool pushes = false;
@@ -800,6 +813,15 @@ class Planner {
     std::vector<Eigen::VectorXd> path{q0};
     Eigen::VectorXd q = q0;
     std::vector<core::IkTarget> ik_targets;
+    // Collision of the press's waypoints, the pushed object moved to its interpolated pose.
+    internal::StateCollision collision(world_.collision_model(), world_.collision_world(),
+                                       a.world.before, a.world.touch_links, a.world.allowed,
+                                       core::CollisionOptions{});
+    const auto object_body = world_.collision_world().find_body(object);
+    if (!object_body) {
+      why = "no collision body for " + object;
+      return std::nullopt;
+    }
     for (int i = 1; i <= n_close + n_ride; ++i) {
       const double close = n_close > 0 ? std::min(1.0, double(i) / n_close) : 1.0;
       const double s = i <= n_close ? 0.0 : double(i - n_close) / n_ride;
@@ -825,9 +847,8 @@ class Planner {
       q = r.q;
       WorldState st = a.world.before;
       st.X_WO[object] = M * X_WO0;
-      internal::StateCollision collision(world_.collision_model(), world_.collision_world(), st,
-                                         a.world.touch_links, a.world.allowed,
-                                         core::CollisionOptions{});
+      core::set_body_pose(world_.collision_world(), collision.data(), *object_body,
+                          st.X_WO[object]);
       if (!robot_.within_limits(q)) {
         why =
             "joint limits at step " + std::to_string(i) + " of " + std::to_string(n_close + n_ride);
