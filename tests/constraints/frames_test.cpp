@@ -93,6 +93,15 @@ TEST(Frames, ContactFramesOfAContactHeldThroughTheSegment) {
   // The contact frame moves with the can.
   const capture::FrameTrack t = demos[0].track(contacts[0].a_b);
   EXPECT_LT((t.X_WF[6].translation() - demo.contacts[6].p_WA).norm(), 1e-12);
+  // segment_contacts cached the same contact at offset identity: the cache must not answer
+  // for the located frame (the learner asks through pose_in_segment).
+  Eigen::Isometry3d X_WF;
+  ASSERT_TRUE(demos[0].pose_in_segment(contacts[0].a_b, 0, 6, X_WF));
+  EXPECT_LT((X_WF.translation() - demo.contacts[6].p_WA).norm(), 1e-12);
+  FrameRef origin = contacts[0].a_b;
+  origin.X_MF = Eigen::Isometry3d::Identity();
+  ASSERT_TRUE(demos[0].pose_in_segment(origin, 0, 6, X_WF));
+  EXPECT_LT((X_WF.translation() - demo.objects[0].X_WO[6].translation()).norm(), 1e-12);
   // Held in 9 of 10 samples: below the 95 % rule.
   std::vector<FrameEvaluator> fewer;
   const capture::Demonstration nine = sliding_can(9);

@@ -64,7 +64,8 @@ class FrameEvaluator {
 
   const capture::Demonstration& demonstration() const { return demo_; }
 
-  /// The moving frame's track, computed on first use and cached (the start flag is ignored).
+  /// The moving frame's track, computed on first use and cached (the start flag is ignored;
+  /// contact frames are cached per offset X_MF).
   /// Not thread-safe on first use; once every frame was asked for, concurrent calls only read.
   const capture::FrameTrack& cached(const FrameRef& frame) const;
 
@@ -72,7 +73,7 @@ class FrameEvaluator {
   const capture::Demonstration& demo_;
   core::ObjectLibrary& objects_;
   std::map<std::string, std::map<std::string, capture::FrameTrack>> hands_;  // hand -> frames
-  mutable std::map<std::string, capture::FrameTrack> cache_;                 // moving frame id
+  mutable std::map<std::string, capture::FrameTrack> cache_;  // moving frame id (+ X_MF)
 };
 
 /// The frames of one hand that constraints use: its fingertips and wrist (those it has).
