@@ -30,6 +30,7 @@ struct ExecuteArgs {
   std::string report;
   std::string datasets;
   bool realtime = false;
+  bool no_press_guard = false;
   std::uint64_t seed = 0;  // 0: the plan's seed + 1 for the first replan
   int max_attempts = 3;
   int record_every = 10;  // 100 Hz samples of the 1 kHz physics (~4 MB per 16 s run)
@@ -132,6 +133,7 @@ int run_execute(const ExecuteArgs& args) {
   eo.record_every = args.record_every;
   eo.velocity_scale = args.velocity_scale;
   eo.realtime = args.realtime;
+  eo.press_guard = !args.no_press_guard;
   simulation::ValidationOptions vo;
   vo.tolerance = args.tolerance;
   vo.arc_check_step = args.arc_check_step;
@@ -189,9 +191,10 @@ int run_execute(const ExecuteArgs& args) {
                 attempt, run_file.string().c_str(), run.simulated_time, run.wall_time,
                 run.wall_time > 0 ? run.simulated_time / run.wall_time : 0.0, run.samples.size());
     for (const simulation::SegmentRun& s : run.segments) {
-      std::printf("  %-8s %2d: %.2f s motion + %.2f s hold, max tracking error %.4f\n",
+      std::printf("  %-8s %2d: %.2f s motion + %.2f s hold, max tracking error %.4f%s\n",
                   s.kind.c_str(), s.arc, s.t_motion_end - s.t_begin, s.t_end - s.t_motion_end,
-                  s.max_tracking_error);
+                  s.max_tracking_error,
+                  s.stopped_early ? " (press guard: the object made its predicted motion)" : "");
     }
     print_validation(v);
     const core::Json vj = simulation::to_json(v);
@@ -213,7 +216,8 @@ int run_execute(const ExecuteArgs& args) {
                       {"arc", s.arc},
                       {"motion_s", s.t_motion_end - s.t_begin},
                       {"hold_s", s.t_end - s.t_motion_end},
-                      {"max_tracking_error", s.max_tracking_error}});
+                      {"max_tracking_error", s.max_tracking_error},
+                      {"stopped_early", s.stopped_early}});
     }
     a["segments"] = segs;
     // The validation table: object and force constraints in full, robot ones in the file.
@@ -245,7 +249,8 @@ int run_execute(const ExecuteArgs& args) {
                        {"arc_check_step_s", args.arc_check_step},
                        {"plan_constraints_only", args.plan_constraints_only},
                        {"max_attempts", args.max_attempts},
-                       {"realtime", args.realtime}};
+                       {"realtime", args.realtime},
+                       {"press_guard", !args.no_press_guard}};
   write_report(args.report, "execute", report);
   return success ? kExitOk : kExitFailure;
 }
@@ -272,6 +277,9 @@ void register_execute(CLI::App& app, CommandBody& slot) {
   cmd->add_flag("--realtime", args->realtime,
                 "Step at wall-clock speed (default: as fast as "
                 "possible)");
+  cmd->add_flag("--no-press-guard", args->no_press_guard,
+                "Run every press to its last waypoint (default: a press stops once the pushed "
+                "object has made its predicted motion)");
   cmd->add_option("--seed", args->seed, "Seed of the first replan (default: the plan's seed + 1)");
   cmd->add_option("--max-attempts", args->max_attempts,
                   "Executions at most (the plan, then replans)")

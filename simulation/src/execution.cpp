@@ -67,8 +67,11 @@ SimulatedRun execute_paths(World& world, const std::vector<TimedPath>& paths,
   const long settle_steps = std::lround(options.settle_time / dt);
   for (long k = 0; k < settle_steps; ++k) advance(-1);
 
+  bool previous_stopped = false;
   for (std::size_t p = 0; p < paths.size(); ++p) {
-    const TimedPath& path = paths[p];
+    TimedPath retimed;
+    if (previous_stopped && paths[p].retimed_from) retimed = paths[p].retimed_from(q_ref);
+    const TimedPath& path = retimed.sample ? retimed : paths[p];
     SegmentRun sr;
     sr.segment = static_cast<int>(p);
     if (segments) {
@@ -87,7 +90,12 @@ SimulatedRun execute_paths(World& world, const std::vector<TimedPath>& paths,
       advance(sr.segment);
       sr.max_tracking_error =
           std::max(sr.max_tracking_error, (world.q() - q_ref).cwiseAbs().maxCoeff());
+      if (path.stop && k < motion_steps && path.stop(world)) {
+        sr.stopped_early = true;
+        break;
+      }
     }
+    previous_stopped = sr.stopped_early;
     qd_ref.setZero();
     sr.t_motion_end = world.time();
     sr.sample_motion_end = static_cast<int>(run.samples.size());
@@ -132,7 +140,8 @@ core::Json to_json(const SimulatedRun& run) {
                     {"sample_begin", s.sample_begin},
                     {"sample_motion_end", s.sample_motion_end},
                     {"sample_end", s.sample_end},
-                    {"max_tracking_error", s.max_tracking_error}});
+                    {"max_tracking_error", s.max_tracking_error},
+                    {"stopped_early", s.stopped_early}});
   }
   j["segments"] = segs;
   core::Json samples = core::Json::array();
@@ -209,6 +218,12 @@ SimulatedRun simulated_run_from_json(const core::Json& j, const std::string& whe
     r.sample_motion_end = static_cast<int>(core::require_number(s, "sample_motion_end", w));
     r.sample_end = static_cast<int>(core::require_number(s, "sample_end", w));
     r.max_tracking_error = core::require_number(s, "max_tracking_error", w);
+    if (s.contains("stopped_early")) {  // optional: runs recorded before the press guard
+      if (!s["stopped_early"].is_boolean()) {
+        throw InputError(w + ".stopped_early", "expected true or false");
+      }
+      r.stopped_early = s["stopped_early"].get<bool>();
+    }
     run.segments.push_back(r);
   }
   const core::Json& samples = core::require_field(j, "samples", where);

@@ -229,6 +229,58 @@ TEST(Validation, FlagsViolatedPositionConstraint) {
       validate_run(run, plan, g, ev, f.table, Eigen::Isometry3d::Identity(), only).checks.empty());
 }
 
+// The press guard stops a press once its object has made the predicted motion. Here the
+// "pushed" object is the cube falling 2 cm onto the table (no settling), predicted to fall 1 cm
+// while the right arm moves: the arm stops when the cube has fallen 1 cm (~45 ms), and the next
+// segment starts where it stopped. Without the guard the arm moves to the press's end.
+TEST(Execution, PressGuardStopsWhenTheObjectMadeItsPredictedMotion) {
+  Fixture f;
+  f.description.objects[0].X_WO.translation().z() = 0.73 + 0.025 + 0.02;
+  planning::StrategyPlan plan;
+  for (int d = 0; d < f.robot->num_dofs(); ++d) plan.dof_names.push_back(f.robot->dof_name(d));
+  Eigen::VectorXd q1 = f.description.q;
+  q1[f.robot->dof_index("right_arm_kuka_arm_2_joint")] += 0.3;
+  planning::PlanSegment press;
+  press.kind = "arc";
+  press.arc = 0;
+  press.press = true;
+  press.waypoints = {f.description.q, q1};
+  press.X_WO["cube"] = f.description.objects[0].X_WO;
+  press.X_WO_after["cube"] = f.description.objects[0].X_WO;
+  press.X_WO_after["cube"].translation().z() -= 0.01;
+  planning::PlanSegment back = press;
+  back.press = false;
+  back.arc = 1;
+  back.waypoints = {q1, f.description.q};
+  plan.segments = {press, back};
+  ExecutionOptions o;
+  o.settle_time = 0.0;
+  o.hold_time = 0.05;
+  o.velocity_scale = 0.2;  // a slow press: the cube lands long before the arm arrives
+  const SimulatedRun guarded = execute_plan(plan, f.description, o);
+  ASSERT_EQ(guarded.segments.size(), 2u);
+  const SegmentRun& s0 = guarded.segments[0];
+  EXPECT_TRUE(s0.stopped_early);
+  EXPECT_FALSE(guarded.segments[1].stopped_early);
+  const double fall_time = std::sqrt(2.0 * 0.01 / 9.81);
+  EXPECT_NEAR(s0.t_motion_end - s0.t_begin, fall_time, 0.005);
+  const Sample& at_stop = guarded.samples[s0.sample_motion_end - 1];
+  const double fallen = 0.73 + 0.045 - at_stop.X_WO[0].translation().z();
+  EXPECT_GE(fallen, 0.01);
+  EXPECT_LT(fallen, 0.0105);
+  // The next segment starts where the arm stopped: the reference moves on continuously.
+  const Sample& last0 = guarded.samples[s0.sample_end - 1];
+  const Sample& first1 = guarded.samples[guarded.segments[1].sample_begin];
+  EXPECT_LT((first1.q_ref - last0.q_ref).cwiseAbs().maxCoeff(), 1e-3);
+  EXPECT_GT((last0.q_ref - q1).cwiseAbs().maxCoeff(), 0.1);  // far from the press's end
+  EXPECT_LT((guarded.samples.back().q_ref - f.description.q).cwiseAbs().maxCoeff(), 1e-9);
+  o.press_guard = false;
+  const SimulatedRun full = execute_plan(plan, f.description, o);
+  EXPECT_FALSE(full.segments[0].stopped_early);
+  EXPECT_GT(full.segments[0].t_motion_end - full.segments[0].t_begin, 10 * fall_time);
+  EXPECT_LT((full.samples[full.segments[0].sample_end - 1].q_ref - q1).cwiseAbs().maxCoeff(), 1e-9);
+}
+
 TEST(Execution, BadInput) {
   Fixture f;
   planning::StrategyPlan plan;

@@ -25,6 +25,13 @@ namespace dexpbd::simulation {
 struct TimedPath {
   double duration = 0.0;
   std::function<void(double t, Eigen::VectorXd& q, Eigen::VectorXd& qd)> sample;
+  /// Optional guard, asked after every control step of the motion: once it returns true the
+  /// motion stops there (the reference holds where it is, at zero velocity) and the hold
+  /// follows.
+  std::function<bool(const World& world)> stop;
+  /// Optional: the same path re-timed to start at q, used when the previous segment stopped
+  /// early (its guard fired) so that this one starts where the robot is.
+  std::function<TimedPath(const Eigen::VectorXd& q)> retimed_from;
 };
 
 struct ExecutionOptions {
@@ -45,6 +52,10 @@ struct ExecutionOptions {
   double velocity_scale = 0.5;
   /// Step at wall-clock speed (for viewing); default as fast as possible.
   bool realtime = false;
+  /// execute_plan: a press segment (PlanSegment::press) stops as soon as the pushed object has
+  /// made the motion the plan predicted for it (object-pose feedback, as the teacher's eyes;
+  /// docs/simulation.md, "Press guard"); off: every press runs to its last waypoint.
+  bool press_guard = true;
 };
 
 /// One recorded instant.
@@ -69,6 +80,7 @@ struct SegmentRun {
   int sample_motion_end = 0;        ///< first sample of the hold
   int sample_end = 0;               ///< one past the last sample
   double max_tracking_error = 0.0;  ///< max |q - q_ref| over the segment [rad or m]
+  bool stopped_early = false;       ///< the segment's guard stopped its motion (press guard)
 };
 
 /// A simulated run: the time series file (docs/simulation.md#time-series).
