@@ -70,7 +70,10 @@ SimulatedRun execute_paths(World& world, const std::vector<TimedPath>& paths,
   bool previous_stopped = false;
   for (std::size_t p = 0; p < paths.size(); ++p) {
     TimedPath retimed;
-    if (previous_stopped && paths[p].retimed_from) retimed = paths[p].retimed_from(q_ref);
+    if (previous_stopped && paths[p].retimed_from) {
+      retimed = paths[p].retimed_from(q_ref);
+      retimed.stop = paths[p].stop;
+    }
     const TimedPath& path = retimed.sample ? retimed : paths[p];
     SegmentRun sr;
     sr.segment = static_cast<int>(p);

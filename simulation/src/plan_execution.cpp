@@ -106,19 +106,24 @@ SimulatedRun execute_plan(const planning::StrategyPlan& plan, const WorldDescrip
       }
     }
     TimedPath p;
-    if (seg.waypoints.size() > 1) {
-      p.retimed_from = [waypoints = seg.waypoints, limits](const Eigen::VectorXd& q) {
-        std::vector<Eigen::VectorXd> from = waypoints;
-        if ((q - from.front()).cwiseAbs().maxCoeff() > 1e-9) from.insert(from.begin(), q);
-        const planning::Trajectory trajectory = planning::time_parameterize(from, limits);
-        TimedPath out;
-        out.duration = trajectory.duration();
-        out.sample = [trajectory](double t, Eigen::VectorXd& qo, Eigen::VectorXd& qdo) {
-          trajectory.sample(t, qo, &qdo);
+    p.retimed_from = [waypoints = seg.waypoints, limits](const Eigen::VectorXd& q) {
+      std::vector<Eigen::VectorXd> from = waypoints;
+      if ((q - from.front()).cwiseAbs().maxCoeff() > 1e-9) from.insert(from.begin(), q);
+      TimedPath out;
+      if (from.size() == 1) {
+        out.sample = [q](double, Eigen::VectorXd& qo, Eigen::VectorXd& qdo) {
+          qo = q;
+          qdo.setZero(q.size());
         };
         return out;
+      }
+      const planning::Trajectory trajectory = planning::time_parameterize(from, limits);
+      out.duration = trajectory.duration();
+      out.sample = [trajectory](double t, Eigen::VectorXd& qo, Eigen::VectorXd& qdo) {
+        trajectory.sample(t, qo, &qdo);
       };
-    }
+      return out;
+    };
     if (seg.waypoints.size() == 1) {
       const Eigen::VectorXd q = seg.waypoints.front();
       p.duration = 0.0;
