@@ -92,6 +92,8 @@ int run_plan(const PlanArgs& args) {
         s.waypoints.size(), s.path_constraints.size(), s.goal_constraints.size(),
         s.object_constraints.size(), s.planning_time,
         s.held.empty() ? "" : (", holding " + s.held.front().object).c_str());
+    if (s.press) std::printf("    planned as a press riding with the pushed object\n");
+    if (!s.press_note.empty()) std::printf("    no press path: %s\n", s.press_note.c_str());
   }
   std::printf(
       "  check: %s (%d waypoints, %d constraint evaluations, max distance %.2e, %d in "
@@ -121,7 +123,9 @@ int run_plan(const PlanArgs& args) {
                     {"goal_constraints", s.goal_constraints.size()},
                     {"object_constraints", s.object_constraints.size()},
                     {"planning_time_s", s.planning_time},
-                    {"attempts", s.attempts}});
+                    {"attempts", s.attempts},
+                    {"press", s.press},
+                    {"press_note", s.press_note}});
   }
   report["segments"] = segs;
   report["statistics"] = pj["statistics"];

@@ -92,6 +92,7 @@ Json to_json(const StrategyPlan& plan) {
     js["planning_time_s"] = s.planning_time;
     js["attempts"] = s.attempts;
     js["press"] = s.press;
+    if (!s.press_note.empty()) js["press_note"] = s.press_note;
     segments.push_back(js);
   }
   j["segments"] = segments;
@@ -173,6 +174,12 @@ StrategyPlan strategy_plan_from_json(const Json& j, const std::string& where) {
       if (js.contains("press")) {  // optional (plans written before it are not presses)
         if (!js["press"].is_boolean()) throw InputError(w + ".press", "expected true or false");
         s.press = js["press"].get<bool>();
+      }
+      if (js.contains("press_note")) {  // optional
+        if (!js["press_note"].is_string()) {
+          throw InputError(w + ".press_note", "expected a string");
+        }
+        s.press_note = js["press_note"].get<std::string>();
       }
       p.segments.push_back(std::move(s));
     }

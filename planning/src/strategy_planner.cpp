@@ -590,7 +590,9 @@ class Planner {
     if (!a.press_tried) {
       a.press_tried = true;
       std::string why;
-      if (std::optional<std::vector<Eigen::VectorXd>> path = press_path(a, why)) {
+      std::optional<std::vector<Eigen::VectorXd>> path = press_path(a, why);
+      a.segment.press_note = why;
+      if (path) {
         a.segment.press = true;
         // The pressing hand rides with the pushed object, which the plan file holds at its
         // start pose along the segment: the hand's links are exempt from collision checks with
@@ -721,10 +723,16 @@ class Planner {
     if (!options_.press_rides_object || a.world.pushed.size() != 1 || !a.world.held.empty() ||
         a.pressed.empty())
       return std::nullopt;
-    std::string first;
+    why.clear();
     for (const PalmMotion palm : {PalmMotion::kHeld, PalmMotion::kRides, PalmMotion::kFree}) {
-      auto p = press_path(a, palm, why);
-      if (p) return p;
+      std::string failure;
+      auto p = press_path(a, palm, failure);
+      if (p) {
+        why.clear();
+        return p;
+      }
+      static constexpr const char* kPalm[] = {"palm held", "palm riding", "palm free"};
+      why += std::string(why.empty() ? "" : "; ") + kPalm[static_cast<int>(palm)] + ": " + failure;
     }
     return std::nullopt;
   }

@@ -475,6 +475,21 @@ TEST_F(StrategyPlanner, PushIsPlannedAsAPressThatRidesWithTheObject) {
   const StrategyPlan searched = plan_strategy(g, *f().world, off);
   ASSERT_TRUE(searched.success) << searched.message;
   EXPECT_FALSE(searched.segments.back().press);
+  EXPECT_TRUE(searched.segments.back().press_note.empty());  // not tried
+  EXPECT_TRUE(push.press_note.empty());
+
+  // A press stopping 3 cm short of the bottle misses the push contact: the press path fails
+  // for every palm mode, the plan says why, and the tree search plans the push instead.
+  StrategyPlanningOptions short_press = o;
+  short_press.press_depth = -0.03;
+  const StrategyPlan fallback = plan_strategy(g, *f().world, short_press);
+  ASSERT_TRUE(fallback.success) << fallback.message;
+  const PlanSegment& fell = fallback.segments.back();
+  EXPECT_FALSE(fell.press);
+  for (const char* palm : {"palm held: ", "palm riding: ", "palm free: "}) {
+    EXPECT_NE(fell.press_note.find(palm), std::string::npos) << fell.press_note;
+  }
+  EXPECT_NE(fell.press_note.find("goal constraint contact("), std::string::npos) << fell.press_note;
 }
 
 TEST_F(StrategyPlanner, HeldSpoonMovesWithTheHand) {

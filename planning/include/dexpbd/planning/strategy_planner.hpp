@@ -214,6 +214,9 @@ struct PlanSegment {
   /// Planned as a press riding with the pushed object (StrategyPlanningOptions::
   /// press_rides_object), not by goal sampling and tree search.
   bool press = false;
+  /// Why the arc's push was not planned as a press (per palm mode; empty when it was, or when
+  /// the arc is no single-object push by free hands).
+  std::string press_note;
 };
 
 /// Per task constraint: projection attempts and failures over the whole run (goal sampling,
