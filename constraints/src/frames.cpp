@@ -2,7 +2,6 @@
 #include "dexpbd/constraints/frames.hpp"
 
 #include <algorithm>
-#include <sstream>
 
 #include "dexpbd/core/error.hpp"
 
@@ -109,14 +108,12 @@ FrameEvaluator::FrameEvaluator(const capture::Demonstration& demo, core::ObjectL
 const capture::FrameTrack& FrameEvaluator::cached(const FrameRef& frame) const {
   // A contact frame's id names the contact, not where on the model it sits: the same contact
   // gets another offset X_MF in every segment (the mean contact point moves as an object
-  // tips), so the offset is part of the key, exactly (hexadecimal floats).
+  // tips), so the offset is part of the key, exactly (its bytes: this is on the learner's
+  // per-sample path, no formatting).
   std::string key = frame.moving().id();
   if (frame.kind == FrameRef::Kind::kContact) {
-    std::ostringstream offset;
-    offset << std::hexfloat;
-    const Eigen::Matrix<double, 3, 4> m = frame.X_MF.matrix().topRows<3>();
-    for (int i = 0; i < m.size(); ++i) offset << ' ' << m.data()[i];
-    key += offset.str();
+    const Eigen::Matrix4d& m = frame.X_MF.matrix();
+    key.append(reinterpret_cast<const char*>(m.data()), sizeof(double) * m.size());
   }
   if (const auto it = cache_.find(key); it != cache_.end()) return it->second;
   return cache_[key] = track(frame);

@@ -63,6 +63,26 @@ std::function<bool(const World&)> press_guard(const planning::PlanSegment& seg,
   };
 }
 
+// Waypoints timed by planning::time_parameterize; one waypoint: held there for no time.
+TimedPath timed_path(const std::vector<Eigen::VectorXd>& waypoints,
+                     const planning::TimingLimits& limits) {
+  TimedPath p;
+  if (waypoints.size() == 1) {
+    const Eigen::VectorXd q = waypoints.front();
+    p.sample = [q](double, Eigen::VectorXd& qo, Eigen::VectorXd& qdo) {
+      qo = q;
+      qdo.setZero(q.size());
+    };
+    return p;
+  }
+  const planning::Trajectory trajectory = planning::time_parameterize(waypoints, limits);
+  p.duration = trajectory.duration();
+  p.sample = [trajectory](double t, Eigen::VectorXd& qo, Eigen::VectorXd& qdo) {
+    trajectory.sample(t, qo, &qdo);
+  };
+  return p;
+}
+
 }  // namespace
 
 SimulatedRun execute_plan(const planning::StrategyPlan& plan, const WorldDescription& description,
@@ -105,39 +125,12 @@ SimulatedRun execute_plan(const planning::StrategyPlan& plan, const WorldDescrip
                          "expected " + std::to_string(robot.num_dofs()) + " finite values");
       }
     }
-    TimedPath p;
+    TimedPath p = timed_path(seg.waypoints, limits);
     p.retimed_from = [waypoints = seg.waypoints, limits](const Eigen::VectorXd& q) {
       std::vector<Eigen::VectorXd> from = waypoints;
       if ((q - from.front()).cwiseAbs().maxCoeff() > 1e-9) from.insert(from.begin(), q);
-      TimedPath out;
-      if (from.size() == 1) {
-        out.sample = [q](double, Eigen::VectorXd& qo, Eigen::VectorXd& qdo) {
-          qo = q;
-          qdo.setZero(q.size());
-        };
-        return out;
-      }
-      const planning::Trajectory trajectory = planning::time_parameterize(from, limits);
-      out.duration = trajectory.duration();
-      out.sample = [trajectory](double t, Eigen::VectorXd& qo, Eigen::VectorXd& qdo) {
-        trajectory.sample(t, qo, &qdo);
-      };
-      return out;
+      return timed_path(from, limits);
     };
-    if (seg.waypoints.size() == 1) {
-      const Eigen::VectorXd q = seg.waypoints.front();
-      p.duration = 0.0;
-      p.sample = [q](double, Eigen::VectorXd& qo, Eigen::VectorXd& qdo) {
-        qo = q;
-        qdo.setZero(q.size());
-      };
-    } else {
-      const planning::Trajectory trajectory = planning::time_parameterize(seg.waypoints, limits);
-      p.duration = trajectory.duration();
-      p.sample = [trajectory](double t, Eigen::VectorXd& qo, Eigen::VectorXd& qdo) {
-        trajectory.sample(t, qo, &qdo);
-      };
-    }
     paths.push_back(std::move(p));
   }
   WorldDescription d = description;
