@@ -39,6 +39,7 @@ struct PlanArgs {
   double press_depth = -0.001;
   double touch_clearance = 0.002;
   bool no_press_path = false;
+  bool no_touch_placement = false;
   bool no_push_rules = false;
   std::uint64_t seed = 1;
 };
@@ -64,6 +65,7 @@ int run_plan(const PlanArgs& args) {
   o.press_depth = args.press_depth;
   o.touch_clearance = args.touch_clearance;
   o.press_rides_object = !args.no_press_path;
+  o.place_touch_contacts = !args.no_touch_placement;
   if (args.no_push_rules) o.disable_push_rules();
   o.seed = args.seed;
   if (args.projection == "rgd") {
@@ -190,6 +192,8 @@ void register_plan(CLI::App& app, CommandBody& slot) {
                   "it [m] (0: off)")
       ->check(CLI::Range(0.0, 0.05))
       ->capture_default_str();
+  cmd->add_flag("--no-touch-placement", args->no_touch_placement,
+                "Do not slide the reach's touching links over the demonstrated contact points");
   cmd->add_flag("--no-press-path", args->no_press_path,
                 "Plan pushes by goal sampling and tree search only, not as a press riding with "
                 "the object");

@@ -32,6 +32,8 @@ struct RelaxArgs {
   double wrist_margin = 0.040;
   double wrist_orientation_deg = 15.0;
   double finger_orientation_deg = 0.0;
+  double object_margin = 0.0;
+  double object_orientation_deg = 0.0;
   std::vector<std::string> finger_margins;  ///< finger=metres, overrides the comparison
   int samples = 20000;
   int robot_samples = 200000;
@@ -62,6 +64,8 @@ int run_relax(const RelaxArgs& args) {
   options.wrist_position_margin = args.wrist_margin;
   options.wrist_orientation_margin = args.wrist_orientation_deg * kPi / 180.0;
   options.finger_orientation_margin = args.finger_orientation_deg * kPi / 180.0;
+  options.object_position_margin = args.object_margin;
+  options.object_orientation_margin = args.object_orientation_deg * kPi / 180.0;
   std::map<std::string, double> overrides;
   for (const std::string& item : args.finger_margins) {
     const auto eq = item.find('=');
@@ -183,6 +187,12 @@ void register_relax(CLI::App& app, CommandBody& slot) {
       ->capture_default_str();
   cmd->add_option("--finger-orientation-margin", args->finger_orientation_deg,
                   "Finger orientation margin [deg]")
+      ->capture_default_str();
+  cmd->add_option("--object-margin", args->object_margin,
+                  "Position margin of frames on objects: the object localisation's uncertainty [m]")
+      ->capture_default_str();
+  cmd->add_option("--object-orientation-margin", args->object_orientation_deg,
+                  "Orientation margin of frames on objects [deg]")
       ->capture_default_str();
   cmd->add_option("--finger-margin", args->finger_margins,
                   "Finger position margin, overrides the comparison: <finger>=<metres>");

@@ -12,6 +12,7 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <numbers>
 #include <optional>
 #include <set>
 #include <string>
@@ -20,6 +21,7 @@
 #include "dexpbd/app/commands.hpp"
 #include "dexpbd/app/world_loading.hpp"
 #include "dexpbd/capture/demonstration.hpp"
+#include "dexpbd/capture/synth.hpp"
 #include "dexpbd/core/error.hpp"
 #include "dexpbd/core/json_io.hpp"
 
@@ -40,6 +42,10 @@ struct RunArgs {
   unsigned long long seed = 1;
   std::string demos;  // recorded raw sessions (folders) instead of synthesised ones
   int synth_demos = 6;
+  // Relaxation of frames on objects (the object localisation's uncertainty); default: twice the
+  // synthesised camera's RMS noise when synthesising, 0 for recorded sessions.
+  std::optional<double> object_margin;
+  std::optional<double> object_orientation_deg;
   std::string from;
   std::vector<std::string> maps;
   bool map_drop_missing_labels = false;
@@ -306,15 +312,33 @@ int run_pipeline(const RunArgs& args) {
                     {"import"},
                     "",
                     ""});
+  const auto number = [](double x) {  // round-trip exact
+    char text[32];
+    std::snprintf(text, sizeof text, "%.17g", x);
+    return std::string(text);
+  };
+  const capture::synth::SensorOptions camera;  // the synthesised rig's (docs/relaxation.md)
+  const double object_margin =
+      args.object_margin.value_or(args.demos.empty() ? 2.0 * camera.vision_position_noise_m : 0.0);
+  const double object_orientation_deg = args.object_orientation_deg.value_or(
+      args.demos.empty() ? 2.0 * camera.vision_angle_noise_rad * 180.0 / std::numbers::pi : 0.0);
   stages.push_back({"relax",
                     "relax for the robot (human-to-robot correspondence)",
                     [=] {
-                      return std::vector<std::string>{
-                          "relax",      (W / "strategy.json").string(),
-                          "-o",         (W / "relaxed.json").string(),
-                          "--seed",     seed,
-                          "--datasets", ds,
-                          "--report",   (W / "relax_report.json").string()};
+                      return std::vector<std::string>{"relax",
+                                                      (W / "strategy.json").string(),
+                                                      "-o",
+                                                      (W / "relaxed.json").string(),
+                                                      "--object-margin",
+                                                      number(object_margin),
+                                                      "--object-orientation-margin",
+                                                      number(object_orientation_deg),
+                                                      "--seed",
+                                                      seed,
+                                                      "--datasets",
+                                                      ds,
+                                                      "--report",
+                                                      (W / "relax_report.json").string()};
                     },
                     {W / "strategy.json"},
                     {W / "relaxed.json"},
@@ -501,7 +525,7 @@ int run_pipeline(const RunArgs& args) {
                                                       "--scene",
                                                       plan_scene.string(),
                                                       "--max-attempts",
-                                                      "1",
+                                                      "3",
                                                       "--record-every",
                                                       "10",
                                                       "-o",
@@ -749,6 +773,14 @@ void register_run(CLI::App& app, CommandBody& slot) {
                   "Folder of recorded sessions (one subfolder each) instead of synthesised ones");
   cmd->add_option("--synth-demos", args->synth_demos, "Synthesised demonstrations")
       ->capture_default_str();
+  cmd->add_option("--object-margin", args->object_margin,
+                  "Relaxation of frames on objects: the object localisation's uncertainty [m] "
+                  "(default: twice the synthesised camera's RMS noise, 0 with --demos)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--object-orientation-margin", args->object_orientation_deg,
+                  "The same for orientations [deg] (default: twice the synthesised camera's, 0 "
+                  "with --demos)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--from", args->from,
                   "Rerun from this stage: synth, import, learn, relax, problems, generalize, map, "
                   "plan, execute");

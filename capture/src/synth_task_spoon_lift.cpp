@@ -123,6 +123,8 @@ std::unique_ptr<TaskScript> make_spoon_lift(int index, std::mt19937_64& rng,
   for (double& d : dwell) d = uniform(rng, 0.2, 0.4);
   std::array<double, 4> motion{2.6, 2.0, 3.2, 3.0};
   for (double& m : motion) m *= uniform(rng, 0.9, 1.1) / speed;
+  // Drawn last: the draws above (and the demonstration's spoon pose) do not depend on it.
+  const double press_aside = uniform(rng, 0.004, 0.006);
 
   // ---- spoon placement: upside down (turned half a revolution about its long axis from the
   // scan's pose, concave side down), settled into its stable rest on the back of the bowl and
@@ -166,14 +168,17 @@ std::unique_ptr<TaskScript> make_spoon_lift(int index, std::mt19937_64& rng,
   pivot.X_WO0.translation().z() += lift_z;
   pivot.p_WP.z() += lift_z;
   const Eigen::Isometry3d X_WO_flat = pivot.at(0.0);
-  const Eigen::Isometry3d X_WO_tilted = pivot.at(tilt);
 
-  // ---- right hand: index fingertip on the front of the bowl (beyond the support, towards the tip)
+  // ---- right hand: index fingertip on the front of the bowl (beyond the support, towards the
+  // tip), 4-6 mm to the side of the spoon's centre line (+y of the com frame): pressed on the
+  // centre line the tipped spoon balances on the line from the pivot to the fingertip with its
+  // centre of mass above it, and falls to either side; off the line it falls to one (below)
   const Eigen::VectorXd q_press = posture_deg(
       {40, 0, 30, 30},
       {{{25 + index_flex, 0, 25, 10}, {45, 0, 100, 70}, {50, 0, 100, 70}, {55, 0, 100, 70}}});
   const Eigen::Vector3d p_Obowl = spoon->frame("bowl").X_OF.translation();
-  Eigen::Vector3d c_W = X_WO_flat * (p_Obowl + press_along * R_OU.col(0));
+  Eigen::Vector3d c_W =
+      X_WO_flat * (p_Obowl + press_along * R_OU.col(0) + press_aside * R_OU.col(1));
   c_W.z() = z_top + 0.045;
   const Eigen::Matrix3d R_right = wrist_rotation(right_yaw, right_pitch, 0.0);
   HandKey right_contact{Eigen::Isometry3d::Identity(), q_press};
@@ -182,6 +187,61 @@ std::unique_ptr<TaskScript> make_spoon_lift(int index, std::mt19937_64& rng,
   right_contact = place_along(right, right_contact, -Eigen::Vector3d::UnitZ(), {"index_distal"},
                               spoon_body, X_WO_flat, kTouch);
   const Eigen::Isometry3d X_OWrist_right = X_WO_flat.inverse() * right_contact.X_WWrist;
+
+  // Pressed at one point F and resting on one point of the bowl's back (the pivot P), the tipped
+  // spoon is free to roll: it rolls, its centre of mass going down, until a third point comes down
+  // onto the table (a vertex of the bowl's back next to P), as it does in physics (Bullet,
+  // simulation/). The roll axis: the horizontal line through P towards F (the fingertip holds F's
+  // height and slides < 1 mm sideways; rolling about the line PF itself, tilted ~30 degrees, also
+  // turned the spoon about the vertical by ~0.025 rad, which physics does not). The roll at a
+  // tilt: the smallest turn about that axis, the way the centre of mass descends, at which a
+  // support vertex more than 1 mm from P and F is as low as P. F: the support vertex nearest to
+  // the index fingertip on the flat spoon.
+  const Eigen::Vector3d p_OF = [&] {
+    const Eigen::Vector3d tip_O =
+        X_WO_flat.inverse() * right.frame_pose(right_contact, "index_tip").translation();
+    Eigen::Vector3d best = support.front();
+    for (const auto& v : support) {
+      if ((v - tip_O).norm() < (best - tip_O).norm()) best = v;
+    }
+    return best;
+  }();
+  const auto roll_axis = [pivot, p_OF](double theta) {  // by value: the phases keep it
+    Eigen::Vector3d a = pivot.at(theta) * p_OF - pivot.p_WP;
+    a.z() = 0.0;
+    return Eigen::Vector3d(a.normalized());
+  };
+  const auto roll_at = [&](double theta) {
+    const Eigen::Isometry3d X = pivot.at(theta);
+    const Eigen::Vector3d a = roll_axis(theta);
+    const Eigen::Vector3d F_W = X * p_OF;
+    const double dz = a.cross(X * spoon->p_OCom - pivot.p_WP).z();  // d(com height)/d(roll)
+    if (std::abs(dz) < 1e-9) return 0.0;
+    const double sign = dz > 0.0 ? -1.0 : 1.0;
+    const auto gap = [&](double phi) {
+      const Eigen::Matrix3d R = Eigen::AngleAxisd(sign * phi, a).matrix();
+      double g = std::numeric_limits<double>::infinity();
+      for (const auto& v : support) {
+        const Eigen::Vector3d p = X * v;
+        if ((p - pivot.p_WP).norm() < 0.001 || (p - F_W).norm() < 0.001) continue;
+        g = std::min(g, (R * (p - pivot.p_WP)).z());
+      }
+      return g;
+    };
+    if (gap(0.0) <= 0.0) return 0.0;
+    double lo = 0.0, hi = deg(15.0);
+    if (gap(hi) > 0.0) return sign * hi;
+    for (int i = 0; i < 40; ++i) (gap(0.5 * (lo + hi)) > 0.0 ? lo : hi) = 0.5 * (lo + hi);
+    return sign * lo;
+  };
+  // The roll grows in proportion to the tilt (the motion stays smooth; the physical roll sets in
+  // once the handle has left the table, faster than a demonstrator's press would show it).
+  const double roll = roll_at(tilt);
+  const auto tipped = [=](double w) {  // w in [0, 1] of the full tilt
+    const double f = std::clamp(w, 0.0, 1.0);
+    return rotation_about(pivot.p_WP, roll_axis(f * tilt), f * roll) * pivot.at(f * tilt);
+  };
+  const Eigen::Isometry3d X_WO_tilted = tipped(1.0);
   const Eigen::VectorXd q_relaxed_r = posture_deg(
       {30, 10, 15, 15}, {{{20, 0, 25, 15}, {25, 0, 30, 15}, {30, 0, 30, 15}, {35, 0, 30, 15}}});
   const HandKey right_rest{make_pose(wrist_rotation(right_yaw * 0.5, deg(10.0), 0.0), right_rest_p),
@@ -280,7 +340,7 @@ std::unique_ptr<TaskScript> make_spoon_lift(int index, std::mt19937_64& rng,
   press.segment.name = "press_bowl";
   press.segment.intended_contacts = {{rs + "index_distal", "spoon"}, {"spoon", "table"}};
   press.motion = [=](double u, TrueState& st) {
-    const Eigen::Isometry3d X_WO = pivot.at(tilt * window(u, 0.4, 1.0));
+    const Eigen::Isometry3d X_WO = tipped(window(u, 0.4, 1.0));
     st.X_WO[0] = X_WO;
     st.q[0] = q_press;
     st.X_WWrist[0] = X_WO * X_OWrist_right;
@@ -331,8 +391,10 @@ std::unique_ptr<TaskScript> make_spoon_lift(int index, std::mt19937_64& rng,
   params["spoon_X_WO"] = core::pose_to_json(X_WO_flat);
   params["spoon_yaw_deviation_deg"] = yaw_dev * 180.0 / kPi;
   params["tilt_deg"] = tilt * 180.0 / kPi;
+  params["roll_deg"] = roll * 180.0 / kPi;
   params["pivot_p_W"] = {pivot.p_WP.x(), pivot.p_WP.y(), pivot.p_WP.z()};
   params["press_point_from_bowl_m"] = press_along;
+  params["press_aside_m"] = press_aside;
   params["press_force_N"] = press_force;
   params["pinch_force_N"] = pinch_force;
   params["lift_height_m"] = lift_height;

@@ -50,7 +50,14 @@ std::optional<std::string> finger_of(const FrameRef& frame) {
 double frame_margin(const FrameRef& frame, PoseQuantity quantity,
                     const RelaxationOptions& options) {
   const auto part = hand_part(frame);
-  if (!part) return 0.0;
+  if (!part) {
+    const bool on_object =
+        frame.kind == FrameRef::Kind::kObject ||
+        (frame.kind == FrameRef::Kind::kContact && frame.model != "table");  // no hand link
+    if (!on_object) return 0.0;
+    return quantity == PoseQuantity::kPosition ? options.object_position_margin
+                                               : options.object_orientation_margin;
+  }
   if (const auto finger = core::human_finger_of(part->second)) {
     if (quantity == PoseQuantity::kOrientation) return options.finger_orientation_margin;
     const auto m = options.finger_margin(part->first, *finger);
@@ -92,7 +99,8 @@ RelaxationResult relax_strategy(const StrategyGraph& human, const core::HandMap&
                                            "'; relax the human graph");
   }
   for (double m : {options.wrist_position_margin, options.wrist_orientation_margin,
-                   options.finger_orientation_margin}) {
+                   options.finger_orientation_margin, options.object_position_margin,
+                   options.object_orientation_margin}) {
     if (!std::isfinite(m) || m < 0.0)
       throw InputError("relaxation options", "margins must be >= 0");
   }
@@ -202,6 +210,8 @@ core::Json to_json(const RelaxationResult& r, const RelaxationOptions& o) {
            {{"wrist_position_m", o.wrist_position_margin},
             {"wrist_orientation_rad", o.wrist_orientation_margin},
             {"finger_orientation_rad", o.finger_orientation_margin},
+            {"object_position_m", o.object_position_margin},
+            {"object_orientation_rad", o.object_orientation_margin},
             {"finger_position_m", o.finger_position_margins},
             {"hand_finger_position_m", o.hand_finger_position_margins}}},
           {"enlarged", r.enlarged},

@@ -1037,10 +1037,16 @@ class Planner {
     if (touching.empty()) return;
     Projector goal_check(ev_, a.goal);
     const double tolerance = options_.goal_sampling.projection.tolerance;
+    const std::vector<TouchPoint> points = touch_points(a, touching);
     std::vector<Eigen::VectorXd> kept;
     for (const Eigen::VectorXd& q0 : a.goals) {
       WorldState st = a.world.after;
       st.q = q0;
+      if (options_.place_touch_contacts && !points.empty()) {
+        WorldState slid = st;
+        if (slide_to_touch_points(a, points, 0.5 * (clearance + touching.front()->threshold), slid))
+          st = slid;
+      }
       for (int it = 0; it < 5; ++it) {
         bool moved = false;
         for (const ContactConstraint* k : touching) {
@@ -1066,6 +1072,98 @@ class Planner {
                   std::to_string(clearance * 1e3) + " mm clear of the object it touches";
     }
     a.goals = std::move(kept);
+  }
+
+  // Where the demonstrations touched the object: for a touching contact of a hand link with an
+  // object, the contact frame on the object (model = the object, frame = the hand link) of a
+  // constraint of the arc or its target node; its offset is the mean contact point.
+  struct TouchPoint {
+    const ContactConstraint* contact = nullptr;
+    bool a_hand = true;
+    std::string object;
+    Eigen::Vector3d p_O = Eigen::Vector3d::Zero();
+    int frame = -1;  // the robot link's frame
+  };
+  std::vector<TouchPoint> touch_points(const ArcAttempt& a,
+                                       const std::vector<const ContactConstraint*>& touching) {
+    std::vector<TouchPoint> out;
+    const int arc = a.segment.arc;
+    for (const ContactConstraint* k : touching) {
+      TouchPoint t;
+      t.contact = k;
+      t.a_hand = hand_link_model(graph_, k->a).has_value();
+      t.object = t.a_hand ? k->b : k->a;
+      const std::string& link = t.a_hand ? k->a : k->b;
+      const PressingHand ph = pressing_hand(*k);
+      const auto l =
+          ph.hand != nullptr ? ph.hand->links.find(ph.link) : decltype(ph.hand->links.end()){};
+      if (ph.hand == nullptr || l == ph.hand->links.end()) continue;
+      t.frame = robot_.frame_index(l->second);
+      // The arc, its target node, then the next arc and its node (a reach's touch becomes a
+      // held contact of the press that follows: its contact frame is learned there).
+      std::vector<const std::vector<TaskConstraint>*> lists;
+      for (int b = arc; b <= arc + 1 && b < static_cast<int>(graph_.arcs.size()); ++b) {
+        lists.push_back(&graph_.arcs[std::size_t(b)].constraints);
+        lists.push_back(&graph_.nodes[std::size_t(graph_.arcs[std::size_t(b)].to)].constraints);
+      }
+      const auto learned = [&]() -> const FrameRef* {
+        for (const auto* list : lists) {
+          for (const TaskConstraint& c : *list) {
+            const auto* p = std::get_if<PoseConstraint>(&c.value);
+            if (p == nullptr) continue;
+            for (const FrameRef* f : {&p->a, &p->b}) {
+              if (f->kind == FrameRef::Kind::kContact && f->model == t.object && f->frame == link)
+                return f;
+            }
+          }
+        }
+        return nullptr;
+      }();
+      if (learned == nullptr || t.frame < 0) continue;
+      t.p_O = learned->X_MF.translation();
+      out.push_back(t);
+    }
+    return out;
+  }
+
+  // Damped least-squares steps (on the planned dofs, at most 2 mm each) moving each link's point
+  // closest to its object along the object's surface over its touch point, `gap` from it. True
+  // when every link ends within 3 mm of its point (along the surface).
+  bool slide_to_touch_points(const ArcAttempt& a, const std::vector<TouchPoint>& points, double gap,
+                             WorldState& st) {
+    core::KinematicData kd(robot_);
+    kd.X_WRoot = st.X_WRoot;
+    core::Matrix6X J(6, robot_.num_dofs());
+    for (int it = 0; it < 60; ++it) {
+      double worst = 0.0;
+      for (const TouchPoint& t : points) {
+        const auto e = ev_.evaluate(*t.contact, st, data_, false);
+        const Eigen::Vector3d& p_link = t.a_hand ? e.p_WA : e.p_WB;
+        const Eigen::Vector3d& p_object = t.a_hand ? e.p_WB : e.p_WA;
+        // Along the surface towards the point, and along the normal back to the gap `gap`.
+        if (std::abs(e.contact_distance) < 1e-6) return false;
+        const Eigen::Vector3d n = (p_link - p_object) / e.contact_distance;  // outwards
+        const Eigen::Vector3d to_point = st.X_WO.at(t.object) * t.p_O - p_object;
+        const Eigen::Vector3d tangential = to_point - n * n.dot(to_point);
+        Eigen::Vector3d delta = tangential + n * (gap - e.contact_distance);
+        worst = std::max(worst, tangential.norm());
+        if (delta.norm() < 2e-4) continue;
+        if (delta.norm() > 0.002) delta *= 0.002 / delta.norm();
+        core::forward_kinematics(robot_, kd, st.q);
+        core::frame_jacobian(robot_, kd, t.frame, J);
+        const Eigen::Vector3d r = p_link - core::frame_pose(robot_, kd, t.frame).translation();
+        Eigen::MatrixXd Jp = Eigen::MatrixXd::Zero(3, robot_.num_dofs());
+        for (const int d : a.dofs) {
+          const Eigen::Vector3d v = J.col(d).head<3>() + J.col(d).tail<3>().cross(r);
+          Jp.col(d) = v;
+        }
+        const Eigen::Matrix3d A = Jp * Jp.transpose() + 1e-6 * Eigen::Matrix3d::Identity();
+        st.q += Jp.transpose() * A.ldlt().solve(delta);
+        robot_.clamp_to_limits(st.q);
+      }
+      if (worst < 3e-3) return true;
+    }
+    return false;
   }
 
   // The planner's own collision rules at the goal (allowed contacts, held objects).

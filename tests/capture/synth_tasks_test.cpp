@@ -588,6 +588,41 @@ TEST(SpoonLift, HandleTipsUpWhileTheBowlSideRestsOnTheTableThenTheSpoonIsLifted)
   }
 }
 
+// Pressed beside its centre line, the tipped spoon does not balance on the pivot: it rolls until
+// a second vertex of its convex pieces (the collision geometry physics rests it on) comes down,
+// and at the press's end rests on two points of the bowl's back, a few millimetres apart, with
+// the fingertip on the side it rolled towards.
+TEST(SpoonLift, PressedBesideTheCentreLineTheTippedSpoonRestsOnTwoPointsOfTheBowl) {
+  for (int i = 0; i < 3; ++i) {
+    const auto s = make("spoon-lift", i);
+    const World world(*s);
+    const auto& spoon = world.object(0);
+    ASSERT_FALSE(spoon.convex_pieces.empty());
+    const Eigen::Matrix3d R_OU = spoon.frame("com").X_OF.linear();
+    const auto& press = s->segments()[segment_index(*s, "press_bowl")];
+    const TrueState st = s->state(press.end_s);
+    std::vector<Eigen::Vector3d> low;  // world points of the pieces within 0.2 mm of the lowest
+    double zmin = 1e9;
+    for (const auto& piece : spoon.convex_pieces)
+      for (const auto& v : piece->vertices) zmin = std::min(zmin, (st.X_WO[0] * v).z());
+    for (const auto& piece : spoon.convex_pieces)
+      for (const auto& v : piece->vertices)
+        if ((st.X_WO[0] * v).z() < zmin + 2e-4) low.push_back(st.X_WO[0] * v);
+    double span = 0.0;
+    for (const auto& a : low)
+      for (const auto& b : low) span = std::max(span, (a - b).norm());
+    EXPECT_GT(span, 0.002) << "demo " << i << ": balancing on one point";
+    EXPECT_LT(span, 0.02) << "demo " << i;
+    // The fingertip 2-8 mm beside the centre line (the line through the centre of mass along
+    // the spoon), on the com frame's +y side.
+    const Eigen::Vector3d p_tip_O =
+        st.X_WO[0].inverse() * world.frame(st, 0, "index_tip").translation();
+    const double beside = (p_tip_O - spoon.p_OCom).dot(R_OU.col(1));
+    EXPECT_GT(beside, 0.002) << "demo " << i;
+    EXPECT_LT(beside, 0.008) << "demo " << i;
+  }
+}
+
 // The right thumb and index fingertips (distal links, near their tips) hold the cap while it
 // turns about the bottle's axis; the bottle stays put and upright.
 TEST(BottleOpen, CapTurnsAboutTheBottleAxisWhileTheBottleStaysPut) {

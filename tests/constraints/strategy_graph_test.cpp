@@ -355,7 +355,13 @@ TEST(Learn, BadDemonstrationSetsGiveClearErrors) {
 // The margin the relaxation must apply, written from the rule in docs/relaxation.md
 // independently of frame_margin().
 double expected_margin(const FrameRef& f, bool position,
-                       const std::map<std::string, double>& fingers) {
+                       const std::map<std::string, double>& fingers, double object_position,
+                       double object_orientation) {
+  // Frames on an object: its labelled frames and contact frames whose body (model) is it.
+  if (f.kind == FrameRef::Kind::kObject ||
+      (f.kind == FrameRef::Kind::kContact && f.model.find('.') == std::string::npos &&
+       f.model != "table"))
+    return position ? object_position : object_orientation;
   std::string part;
   if (f.kind == FrameRef::Kind::kHand) part = f.frame;
   if (f.kind == FrameRef::Kind::kContact && f.model.find('.') != std::string::npos) {
@@ -368,13 +374,15 @@ double expected_margin(const FrameRef& f, bool position,
   return position ? 0.040 : 15.0 * M_PI / 180.0;
 }
 
-TEST(Relaxation, EnlargesExactlyTheHandConstraintsAndDropsTheLittleFinger) {
+TEST(Relaxation, EnlargesExactlyTheHandAndObjectConstraintsAndDropsTheLittleFinger) {
   const StrategyGraph& human = spoon().result.graph;
   const core::HandMap map =
       core::load_hand_map(kDatasets / "robots/bimanual_lwr4_allegro_hand_map.json");
   RelaxationOptions o;
   o.finger_position_margins = {
       {"thumb", 0.001}, {"index", 0.002}, {"middle", 0.003}, {"ring", 0.004}};
+  o.object_position_margin = 0.0025;
+  o.object_orientation_margin = 0.015;
   const RelaxationResult r = relax_strategy(human, map, "robot.json", o);
   EXPECT_EQ(r.graph.embodiment.kind, "robot");
   EXPECT_EQ(r.graph.embodiment.robot, "bimanual_lwr4_allegro");
@@ -394,7 +402,8 @@ TEST(Relaxation, EnlargesExactlyTheHandConstraintsAndDropsTheLittleFinger) {
                                    {"index", 0.002},
                                    {"middle", 0.003},
                                    {"ring", 0.004},
-                                   {"little", 0.0}});
+                                   {"little", 0.0}},
+                                  0.0025, 0.015);
       }
     } else if (const auto* k = std::get_if<ContactConstraint>(&c->value)) {
       on_little = (k->a + k->b).find("little_") != std::string::npos;
@@ -432,15 +441,30 @@ TEST(Relaxation, EnlargesExactlyTheHandConstraintsAndDropsTheLittleFinger) {
   EXPECT_GT(untouched, 0);
   EXPECT_EQ(r.enlarged, grown);
   EXPECT_EQ(r.dropped.size(), static_cast<std::size_t>(little + configuration));
-  // A specific one: the right index tip relative to the spoon bowl grows by the index margin.
+  // A specific one: the right index tip relative to the spoon bowl grows by the index margin
+  // and the object's (the bowl frame is measured by the camera).
   const TaskConstraint* c =
       find(r.graph.arcs[1].constraints, "position(right/index_tip, spoon/bowl)/box");
   ASSERT_NE(c, nullptr);
-  EXPECT_DOUBLE_EQ(c->relaxed_by, 0.002);
+  EXPECT_DOUBLE_EQ(c->relaxed_by, 0.002 + 0.0025);
   const TaskConstraint* w =
       find(r.graph.arcs[1].constraints, "orientation(right/wrist, world)/box");
   ASSERT_NE(w, nullptr);
   EXPECT_DOUBLE_EQ(w->relaxed_by, 15.0 * M_PI / 180.0);
+  // Object frames: the handle relative to its start grows by two object margins, relative to
+  // the world by one; the hand's contact frame on the spoon by the index margin plus the object's.
+  const TaskConstraint* h =
+      find(r.graph.arcs[1].constraints, "position(spoon/handle, start:spoon/handle)/box");
+  ASSERT_NE(h, nullptr);
+  EXPECT_DOUBLE_EQ(h->relaxed_by, 2 * 0.0025);
+  const TaskConstraint* hw =
+      find(r.graph.arcs[1].constraints, "orientation(spoon/handle, world)/box");
+  ASSERT_NE(hw, nullptr);
+  EXPECT_DOUBLE_EQ(hw->relaxed_by, 0.015);
+  RelaxationOptions negative = o;
+  negative.object_orientation_margin = -0.01;
+  EXPECT_NE(error_of([&] { relax_strategy(human, map, "robot.json", negative); }).find(">= 0"),
+            std::string::npos);
   // The relaxed graph round-trips through its file format and cannot be relaxed again.
   EXPECT_TRUE(json_near(to_json(strategy_graph_from_json(to_json(r.graph), "relaxed.json")),
                         to_json(r.graph), 1e-14));

@@ -15,6 +15,7 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <random>
 
 #include "dexpbd/core/error.hpp"
@@ -490,6 +491,79 @@ TEST_F(StrategyPlanner, PushIsPlannedAsAPressThatRidesWithTheObject) {
     EXPECT_NE(fell.press_note.find(palm), std::string::npos) << fell.press_note;
   }
   EXPECT_NE(fell.press_note.find("goal constraint contact("), std::string::npos) << fell.press_note;
+}
+
+// The reach before a press slides the fingertip over the point where the demonstrations touched
+// the object (the contact frame on it, learned on the press's arc), keeping its clearance.
+TEST_F(StrategyPlanner, ReachPutsTheFingertipOverTheDemonstratedContactPoint) {
+  Eigen::Isometry3d X_WF;
+  Eigen::Vector3d towards;
+  const StrategyGraph base = bottle_touch_graph(&X_WF, &towards);
+  const auto press_graph = [&](const std::optional<Eigen::Vector3d>& p_O) {
+    StrategyGraph g = base;
+    FrameRef start = object_frame("mustard_bottle", "com");
+    start.start = true;
+    const Eigen::Vector3d push_F = X_WF.linear().transpose() * (-0.01 * towards);
+    std::vector<TaskConstraint> arc = {above_table(11),
+                                       contact_tc(20, "right.index_distal", "mustard_bottle")};
+    if (p_O) {  // a loose constraint on the contact frame on the bottle (as learned)
+      FrameRef touch;
+      touch.kind = FrameRef::Kind::kContact;
+      touch.model = "mustard_bottle";
+      touch.frame = "right.index_distal";
+      touch.X_MF.translation() = *p_O;
+      FrameRef touch_start = touch;
+      touch_start.start = true;
+      arc.push_back(pose_tc(24, PoseQuantity::kPosition, touch, touch_start,
+                            cube(Eigen::Vector3d::Zero(), 0.05)));
+    }
+    add_step(g, std::move(arc),
+             {contact_tc(21, "right.index_distal", "mustard_bottle"),
+              pose_tc(22, PoseQuantity::kPosition, object_frame("mustard_bottle", "com"), start,
+                      cube(push_F, 0.002))});
+    constraints::validate(g, "push graph");
+    return g;
+  };
+  StrategyPlanningOptions o = options(3, 40.0);
+  o.goal_sampling.random_radius = 1.0;
+  constraints::EvaluationData data(*f().robot);
+  const ContactConstraint touch = std::get<ContactConstraint>(base.nodes[1].constraints[1].value);
+  // The bottle-side closest point of the reach's end (bottle frame O) and the gap.
+  const auto reach_end = [&](const StrategyPlan& plan) {
+    const PlanSegment& reach = plan.segments.at(0);
+    constraints::WorldState st;
+    st.q = reach.waypoints.back();
+    st.X_WRoot = f().scene.robot->X_WB;
+    st.X_WO = reach.X_WO;
+    st.table = f().scene.table;
+    data.fk_valid = false;
+    const auto e = f().world->evaluator().evaluate(touch, st, data, false);
+    return std::make_pair(Eigen::Vector3d(reach.X_WO.at("mustard_bottle").inverse() * e.p_WB),
+                          e.contact_distance);
+  };
+  const StrategyPlan plain = plan_strategy(press_graph(std::nullopt), *f().world, o);
+  ASSERT_TRUE(plain.success) << plain.message;
+  const auto [p0, gap0] = reach_end(plain);
+  // The demonstrated point: 2 cm up the bottle's side from where the plain reach touches.
+  const Eigen::Vector3d up_O =
+      plain.segments[0].X_WO.at("mustard_bottle").linear().transpose() * Eigen::Vector3d::UnitZ();
+  const Eigen::Vector3d p_O = p0 + 0.02 * up_O;
+  const StrategyGraph g = press_graph(p_O);
+  const StrategyPlan placed = plan_strategy(g, *f().world, o);
+  ASSERT_TRUE(placed.success) << placed.message;
+  verify_plan(placed, g);
+  const auto [p1, gap1] = reach_end(placed);
+  // The slide stops within 3 mm along the surface; the clearance step then moves the link
+  // straight off it, and the bottle's side is not quite vertical.
+  EXPECT_LT((p1 - p_O).norm(), 0.005) << "closest point " << p1.transpose();
+  EXPECT_GE(gap1, 0.9 * o.touch_clearance);
+  EXPECT_LE(gap1, 0.005);
+  // Off: the reach ends where it would without the learned point, about 2 cm from it.
+  StrategyPlanningOptions off = o;
+  off.place_touch_contacts = false;
+  const StrategyPlan unplaced = plan_strategy(g, *f().world, off);
+  ASSERT_TRUE(unplaced.success) << unplaced.message;
+  EXPECT_GT((reach_end(unplaced).first - p_O).norm(), 0.015);
 }
 
 TEST_F(StrategyPlanner, HeldSpoonMovesWithTheHand) {

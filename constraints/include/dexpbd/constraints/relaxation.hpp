@@ -31,6 +31,15 @@ struct RelaxationOptions {
   /// ... unless given for the hand: hand name -> finger -> margin [m]. Every mapped finger of
   /// every hand needs a margin from one of the two.
   std::map<std::string, std::map<std::string, double>> hand_finger_position_margins;
+  /// Position and orientation constraints on a frame fixed on an object (its labelled frames,
+  /// contact frames on it, their start copies) grow by these [m], [rad]: the uncertainty of the
+  /// object localisation. A region fitted to a few noisy pose samples is about as wide as the
+  /// noise, so the noise-free motion the demonstrations measured (and a faithful reproduction of
+  /// it) falls outside it; seed 003 (section 9): constraints "can be relaxed to consider the
+  /// noise in the sensor setup". 0 by default (as the seed's relaxation); `dexpbd run` sets twice
+  /// the synthesised camera's RMS noise for synthesised demonstrations (docs/relaxation.md).
+  double object_position_margin = 0.0;
+  double object_orientation_margin = 0.0;
 
   /// The finger's position margin of `hand`, or nullopt when none is given.
   std::optional<double> finger_margin(const std::string& hand, const std::string& finger) const;
@@ -53,8 +62,8 @@ struct RelaxationResult {
 
 /// The margin a frame contributes to a position or orientation constraint: its hand's wrist
 /// margin for wrist/palm frames and palm contact frames, its finger's margin for fingertip
-/// frames and finger-link contact frames, 0 for object, table and world frames. Start frames
-/// count like the frames they copy.
+/// frames and finger-link contact frames, the object margin for object frames and contact frames
+/// on an object, 0 for table and world frames. Start frames count like the frames they copy.
 double frame_margin(const FrameRef& frame, PoseQuantity quantity, const RelaxationOptions& options);
 
 /// The human finger a frame or contact model refers to ("right/little_tip",

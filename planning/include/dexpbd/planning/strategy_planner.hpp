@@ -148,7 +148,15 @@ struct StrategyPlanningOptions {
   /// threshold): the press's closing motion then makes the contact, straight, instead of the
   /// end of the reach's free motion brushing (and shoving) a light object. 0: off.
   double touch_clearance = 0.002;
-  /// Turns the six push rules above off (pushes planned like any contact; for comparison,
+  /// Those goals (the reach before a press) also slide each touching hand link over the point
+  /// where the demonstrations touched the object (the contact frame on the object, e.g.
+  /// `spoon<>right.index_distal`: the mean contact point in the object's frame) before keeping
+  /// the clearance, when the graph has that frame: centring the fingertip *frame* misses the
+  /// demonstrated point of application by the difference of the human and robot fingertips
+  /// (~9 mm on the spoon, where a press beside the centre line rolls the spoon the other way).
+  /// A goal whose slide does not get within 3 mm of the point is kept unslid.
+  bool place_touch_contacts = true;
+  /// Turns the seven push rules above off (pushes planned like any contact; for comparison,
   /// `--no-push-rules`).
   void disable_push_rules() {
     push_contact_threshold = 0.0;
@@ -157,6 +165,7 @@ struct StrategyPlanningOptions {
     touch_without_penetration = false;
     press_rides_object = false;
     touch_clearance = 0.0;
+    place_touch_contacts = false;
   }
   /// The planner's components; their seeds are overwritten by draws from `seed`. Goal
   /// sampling draws near the arc's start by default (random_radius 0.5 rad).
