@@ -72,7 +72,9 @@ struct TaskPreset {
 std::optional<TaskPreset> preset_for(const std::string& task) {
   if (task == "spoon-lift") {
     return TaskPreset{"scenes/spoon_lift_synth.json",
-                      R"(^contact|^(position|orientation)\(right/wrist, spoon/com\)/box)", 1};
+                      R"(^contact|^(position|orientation)\(right/wrist, spoon/com\)/box|)"
+                      R"(^position\(right/index_tip, spoon/bowl\)/box)",
+                      1};
   }
   if (task == "bottle-open") {
     return TaskPreset{"scenes/bottle_open_synth.json",
