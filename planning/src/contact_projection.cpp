@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "dexpbd/core/error.hpp"
+#include "point_jacobian.hpp"
 
 namespace dexpbd::planning {
 namespace {
@@ -16,12 +17,6 @@ constexpr double kPi = 3.14159265358979323846;
 
 void require(bool ok, const std::string& where, const std::string& what) {
   if (!ok) throw InputError(where, what);
-}
-
-Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
-  Eigen::Matrix3d s;
-  s << 0.0, -v.z(), v.y(), v.z(), 0.0, -v.x(), -v.y(), v.x(), 0.0;
-  return s;
 }
 
 std::string fmt(double v) {
@@ -115,11 +110,8 @@ class Worker {
   Eigen::Matrix3Xd point_jacobian(int link, const Eigen::Vector3d& p_W) {
     Eigen::Matrix3Xd J = Eigen::Matrix3Xd::Zero(3, static_cast<int>(movable_.size()));
     if (link < 0) return J;
-    core::frame_jacobian(robot_, coll_.kinematics, link_frame_[static_cast<std::size_t>(link)],
-                         J6_);
-    const Eigen::Vector3d r =
-        p_W - coll_.kinematics.X_WL[static_cast<std::size_t>(link)].translation();
-    const Eigen::Matrix3Xd Jv = J6_.topRows<3>() - skew(r) * J6_.bottomRows<3>();
+    const Eigen::Matrix3Xd Jv = internal::point_jacobian(
+        robot_, coll_.kinematics, link_frame_[static_cast<std::size_t>(link)], p_W, J6_);
     for (std::size_t k = 0; k < movable_.size(); ++k)
       J.col(static_cast<int>(k)) = Jv.col(movable_[k]);
     return J;

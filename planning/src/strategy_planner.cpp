@@ -14,6 +14,7 @@
 #include "dexpbd/core/robot_loader.hpp"
 #include "dexpbd/core/se3.hpp"
 #include "dexpbd/planning/contact_projection.hpp"
+#include "point_jacobian.hpp"
 #include "state_collision.hpp"
 
 namespace dexpbd::planning {
@@ -676,6 +677,12 @@ class Planner {
     p.link = hl->second;
     return p;
   }
+  // The robot frame of a hand link ("index_distal", "palm"; -1 when the hand map has none).
+  int link_frame(const core::HandCorrespondence* hand, const std::string& link) const {
+    if (hand == nullptr) return -1;
+    const auto l = hand->links.find(link);
+    return l == hand->links.end() ? -1 : robot_.frame_index(l->second);
+  }
 
   // The rigid motion M(s) = X_WO(s) X_WO(0)^-1 of a pushed object from its pose at the arc's
   // start (s = 0) to its predicted pose (s = 1), along the screw (SE(3) geodesic): rotation by
@@ -761,10 +768,8 @@ class Planner {
       const ContactConstraint& k = std::get<ContactConstraint>(pc->value);
       const PressingHand ph = pressing_hand(k);
       const bool a_side = ph.a_side;
-      const core::HandCorrespondence* h = ph.hand;
-      const auto link = h != nullptr ? h->links.find(ph.link) : decltype(h->links.end()){};
-      const auto palm = h != nullptr ? h->links.find("palm") : decltype(h->links.end()){};
-      if (h == nullptr || link == h->links.end() || palm == h->links.end()) {
+      const int lf = link_frame(ph.hand, ph.link), pf = link_frame(ph.hand, "palm");
+      if (lf < 0 || pf < 0) {
         why = "no robot link or palm for " + (a_side ? k.a : k.b);
         return std::nullopt;
       }
@@ -779,8 +784,6 @@ class Planner {
       const Eigen::Vector3d shift =
           depth > 0.0 ? Eigen::Vector3d(depth * u) : Eigen::Vector3d::Zero();
       closing = std::max(closing, shift.norm());
-      const int lf = robot_.frame_index(link->second);
-      const int pf = robot_.frame_index(palm->second);
       targets.push_back({lf, false, core::frame_pose(robot_, kd, lf), shift});
       const auto same_palm = [&](const Target& t) { return t.pose && t.frame == pf; };
       if (std::none_of(targets.begin(), targets.end(), same_palm))
@@ -1044,8 +1047,7 @@ class Planner {
       st.q = q0;
       if (options_.place_touch_contacts && !points.empty()) {
         WorldState slid = st;
-        if (slide_to_touch_points(a, points, 0.5 * (clearance + touching.front()->threshold), slid))
-          st = slid;
+        if (slide_to_touch_points(a, points, clearance, slid)) st = slid;
       }
       for (int it = 0; it < 5; ++it) {
         bool moved = false;
@@ -1095,10 +1097,8 @@ class Planner {
       t.object = t.a_hand ? k->b : k->a;
       const std::string& link = t.a_hand ? k->a : k->b;
       const PressingHand ph = pressing_hand(*k);
-      const auto l =
-          ph.hand != nullptr ? ph.hand->links.find(ph.link) : decltype(ph.hand->links.end()){};
-      if (ph.hand == nullptr || l == ph.hand->links.end()) continue;
-      t.frame = robot_.frame_index(l->second);
+      t.frame = link_frame(ph.hand, ph.link);
+      if (t.frame < 0) continue;
       // The arc, its target node, then the next arc and its node (a reach's touch becomes a
       // held contact of the press that follows: its contact frame is learned there).
       std::vector<const std::vector<TaskConstraint>*> lists;
@@ -1119,7 +1119,7 @@ class Planner {
         }
         return nullptr;
       }();
-      if (learned == nullptr || t.frame < 0) continue;
+      if (learned == nullptr) continue;
       t.p_O = learned->X_MF.translation();
       out.push_back(t);
     }
@@ -1127,10 +1127,10 @@ class Planner {
   }
 
   // Damped least-squares steps (on the planned dofs, at most 2 mm each) moving each link's point
-  // closest to its object along the object's surface over its touch point, `gap` from it. True
-  // when every link ends within 3 mm of its point (along the surface).
-  bool slide_to_touch_points(const ArcAttempt& a, const std::vector<TouchPoint>& points, double gap,
-                             WorldState& st) {
+  // closest to its object along the object's surface over its touch point, at the gap the
+  // clearance step aims at. True when every link ends within 3 mm of its point (along the surface).
+  bool slide_to_touch_points(const ArcAttempt& a, const std::vector<TouchPoint>& points,
+                             double clearance, WorldState& st) {
     core::KinematicData kd(robot_);
     kd.X_WRoot = st.X_WRoot;
     core::Matrix6X J(6, robot_.num_dofs());
@@ -1140,7 +1140,9 @@ class Planner {
         const auto e = ev_.evaluate(*t.contact, st, data_, false);
         const Eigen::Vector3d& p_link = t.a_hand ? e.p_WA : e.p_WB;
         const Eigen::Vector3d& p_object = t.a_hand ? e.p_WB : e.p_WA;
-        // Along the surface towards the point, and along the normal back to the gap `gap`.
+        // Along the surface towards the point, and along the normal back to the gap the
+        // clearance step aims at.
+        const double gap = 0.5 * (clearance + t.contact->threshold);
         if (std::abs(e.contact_distance) < 1e-6) return false;
         const Eigen::Vector3d n = (p_link - p_object) / e.contact_distance;  // outwards
         const Eigen::Vector3d to_point = st.X_WO.at(t.object) * t.p_O - p_object;
@@ -1150,13 +1152,9 @@ class Planner {
         if (delta.norm() < 2e-4) continue;
         if (delta.norm() > 0.002) delta *= 0.002 / delta.norm();
         core::forward_kinematics(robot_, kd, st.q);
-        core::frame_jacobian(robot_, kd, t.frame, J);
-        const Eigen::Vector3d r = p_link - core::frame_pose(robot_, kd, t.frame).translation();
-        Eigen::MatrixXd Jp = Eigen::MatrixXd::Zero(3, robot_.num_dofs());
-        for (const int d : a.dofs) {
-          const Eigen::Vector3d v = J.col(d).head<3>() + J.col(d).tail<3>().cross(r);
-          Jp.col(d) = v;
-        }
+        const Eigen::Matrix3Xd J_all = internal::point_jacobian(robot_, kd, t.frame, p_link, J);
+        Eigen::Matrix3Xd Jp = Eigen::Matrix3Xd::Zero(3, robot_.num_dofs());
+        for (const int d : a.dofs) Jp.col(d) = J_all.col(d);
         const Eigen::Matrix3d A = Jp * Jp.transpose() + 1e-6 * Eigen::Matrix3d::Identity();
         st.q += Jp.transpose() * A.ldlt().solve(delta);
         robot_.clamp_to_limits(st.q);
