@@ -3,6 +3,7 @@ add_library(dexpbd_simulation STATIC
   src/execution.cpp
   src/plan_execution.cpp
   src/validation.cpp
+  src/settle.cpp
 )
 add_library(dexpbd::simulation ALIAS dexpbd_simulation)
 target_include_directories(dexpbd_simulation PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -18,6 +18,7 @@
 #include "dexpbd/core/error.hpp"
 #include "dexpbd/mapping/evaluation.hpp"
 #include "dexpbd/mapping/graph_mapping.hpp"
+#include "dexpbd/simulation/settle.hpp"
 
 namespace dexpbd::app {
 namespace {
@@ -70,13 +71,84 @@ int run_correspond(const CorrespondArgs& args) {
 }
 
 struct MapArgs {
-  std::string graph, output, report, method, datasets;
+  std::string graph, output, report, method, datasets, scene, scene_output;
   std::vector<std::string> objects;
   std::uint64_t seed = 1;
   bool drop_missing_labels = false;
+  bool settle = true;
 };
 
+// The scene with the substituted objects (mapping::map_scene), settled on the table in Bullet
+// unless --no-settle; written to args.scene_output with its paths relative to that file.
+core::Json write_mapped_scene(const MapArgs& args,
+                              const std::vector<mapping::ObjectSubstitution>& subs,
+                              core::ObjectLibrary& objects) {
+  const core::Scene scene = core::load_scene(args.scene);
+  mapping::SceneMappingResult mapped = mapping::map_scene(scene, subs, objects, args.scene);
+  core::Json report;
+  report["scene"] = args.scene;
+  report["output"] = args.scene_output;
+  report["settled"] = args.settle;
+  core::Json per_object = core::Json::array();
+  if (args.settle) {
+    const simulation::WorldDescription description =
+        simulation::describe_scene(mapped.scene, objects);
+    const simulation::SettleOptions options;
+    simulation::SettleResult settled;
+    try {
+      settled = simulation::settle_objects(description, mapped.substituted, options);
+    } catch (const InputError& e) {
+      throw InputError(args.scene, std::string("--scene: ") + e.what());
+    }
+    for (const simulation::SettledObject& o : settled.objects) {
+      if (!o.on_table || !o.at_rest)
+        throw InputError(
+            args.scene + ": object '" + o.name + "'",
+            std::string("the substituted object does not come to rest on the table (") +
+                (o.on_table ? "still moving" : "it falls off") + " after " +
+                std::to_string(settled.simulated_time) +
+                " s simulated); give the scene a pose for it, or --no-settle");
+      for (core::SceneObject& so : mapped.scene.objects)
+        if (so.name == o.name) so.X_WO = o.X_WO;
+      per_object.push_back({{"name", o.name},
+                            {"X_WO_substituted", core::pose_to_json(o.X_WO_given)},
+                            {"X_WO", core::pose_to_json(o.X_WO)},
+                            {"lift_m", o.lift},
+                            {"rest_after_s", o.rest_after},
+                            {"settle_translation_m", o.translation},
+                            {"settle_rotation_rad", o.rotation}});
+      std::printf(
+          "  %s: settled on the table after %.2f s (dropped from %.1f mm, moved %.1f mm, "
+          "turned %.1f deg)\n",
+          o.name.c_str(), o.rest_after, 1000.0 * options.clearance, 1000.0 * o.translation,
+          o.rotation * 180.0 / M_PI);
+    }
+    report["simulated_seconds"] = settled.simulated_time;
+    report["rest_speed_m_per_s"] = options.rest_speed;
+    report["rest_time_s"] = options.rest_time;
+  } else {
+    for (const std::string& name : mapped.substituted)
+      per_object.push_back(
+          {{"name", name}, {"X_WO", core::pose_to_json(mapped.scene.find_object(name)->X_WO)}});
+  }
+  report["objects"] = per_object;
+  // Paths in the scene are relative to its folder: re-express them for the output's.
+  const fs::path out_dir = fs::absolute(args.scene_output).parent_path();
+  const auto rebase = [&](const fs::path& p) {
+    return fs::absolute(mapped.scene.resolve(p)).lexically_normal().lexically_proximate(out_dir);
+  };
+  if (mapped.scene.robot) mapped.scene.robot->model = rebase(mapped.scene.robot->model);
+  for (core::SceneObstacle& o : mapped.scene.obstacles)
+    if (!o.mesh.empty()) o.mesh = rebase(o.mesh);
+  core::save_scene(mapped.scene, args.scene_output);
+  std::printf("mapped scene written to %s\n", args.scene_output.c_str());
+  return report;
+}
+
 int run_map(const MapArgs& args) {
+  if (args.scene.empty() != args.scene_output.empty())
+    throw InputError(args.scene.empty() ? "--scene-output" : "--scene",
+                     "--scene and --scene-output go together");
   std::vector<mapping::ObjectSubstitution> subs;
   for (const std::string& o : args.objects)
     subs.push_back(mapping::parse_substitution(o, "--object " + o));
@@ -98,6 +170,7 @@ int run_map(const MapArgs& args) {
               graph.num_constraints(), result.graph.num_constraints(),
               result.report["dropped_constraints"].get<int>(), args.output.c_str());
   core::Json report = result.report;
+  if (!args.scene.empty()) report["scene"] = write_mapped_scene(args, subs, objects);
   report["graph"] = args.graph;
   report["output"] = args.output;
   report["seed"] = args.seed;
@@ -430,6 +503,13 @@ void register_map(CLI::App& app, CommandBody& slot) {
   cmd->add_option("--datasets", args->datasets, "datasets folder (default: the nearest one)");
   cmd->add_flag("--drop-missing-labels", args->drop_missing_labels,
                 "Drop constraints on labels the new object lacks (default: an error)");
+  cmd->add_option("--scene", args->scene,
+                  "Also map this scene: the new objects with their com frames where the old "
+                  "ones' were, settled on the table (needs --scene-output)");
+  cmd->add_option("--scene-output", args->scene_output, "The mapped scene (with --scene)");
+  cmd->add_flag("!--no-settle", args->settle,
+                "Keep the substituted poses (default: settle the new objects on the table in "
+                "Bullet)");
 }
 
 void register_bench_correspond(CLI::App& bench, CommandBody& slot) {

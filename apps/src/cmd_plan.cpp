@@ -40,6 +40,7 @@ struct PlanArgs {
   double touch_clearance = 0.002;
   bool no_press_path = false;
   bool no_touch_placement = false;
+  bool no_support_pivot = false;
   bool no_push_rules = false;
   std::uint64_t seed = 1;
 };
@@ -66,6 +67,7 @@ int run_plan(const PlanArgs& args) {
   o.touch_clearance = args.touch_clearance;
   o.press_rides_object = !args.no_press_path;
   o.place_touch_contacts = !args.no_touch_placement;
+  o.support_pivot = !args.no_support_pivot;
   if (args.no_push_rules) o.disable_push_rules();
   o.seed = args.seed;
   if (args.projection == "rgd") {
@@ -194,6 +196,9 @@ void register_plan(CLI::App& app, CommandBody& slot) {
       ->capture_default_str();
   cmd->add_flag("--no-touch-placement", args->no_touch_placement,
                 "Do not slide the reach's touching links over the demonstrated contact points");
+  cmd->add_flag("--no-support-pivot", args->no_support_pivot,
+                "Keep predicted poses of pushed objects that sink into the table or lift off it "
+                "(default: turn them about their support)");
   cmd->add_flag("--no-press-path", args->no_press_path,
                 "Plan pushes by goal sampling and tree search only, not as a press riding with "
                 "the object");

@@ -67,18 +67,25 @@ struct TaskPreset {
   std::string scene;   // relative to the datasets folder; empty: no planning scene bundled
   std::string select;  // constraint-name regex for plan/generalize
   int last_arc = -1;
+  // With --map: the same hand frames relative to the contact frame on the object, which the
+  // mapping transfers (the hand's relation to the old object's com or bowl frame is the old
+  // geometry's); empty: `select`.
+  std::string mapped_select;
 };
 
 std::optional<TaskPreset> preset_for(const std::string& task) {
   if (task == "spoon-lift") {
-    return TaskPreset{"scenes/spoon_lift_synth.json",
-                      R"(^contact|^(position|orientation)\(right/wrist, spoon/com\)/box|)"
-                      R"(^position\(right/index_tip, spoon/bowl\)/box)",
-                      1};
+    return TaskPreset{
+        "scenes/spoon_lift_synth.json",
+        R"(^contact|^(position|orientation)\(right/wrist, spoon/com\)/box|)"
+        R"(^position\(right/index_tip, spoon/bowl\)/box)",
+        1,
+        R"(^contact|^(position|orientation)\(right/wrist, spoon<>right\.index_distal\)/box|)"
+        R"(^position\(right/index_tip, spoon<>right\.index_distal\)/box)"};
   }
   if (task == "bottle-open") {
     return TaskPreset{"scenes/bottle_open_synth.json",
-                      R"(^contact|^(position|orientation)\(left/wrist, bottle/com\)/box)", 0};
+                      R"(^contact|^(position|orientation)\(left/wrist, bottle/com\)/box)", 0, ""};
   }
   if (task == "bottle-fridge") return TaskPreset{};
   return std::nullopt;
@@ -385,8 +392,11 @@ int run_pipeline(const RunArgs& args) {
                     plannable ? "" : no_scene});
   // The graph planned and validated: the relaxed graph (mapped with --map; constraint ids are
   // kept by both), planned with the generalised constraint set (--active) or the task's
-  // selection; validation checks every constraint of that graph, object ones included.
+  // selection (its mapped variant with --map); validation checks every constraint of that graph,
+  // object ones included (but those describing a substituted object's old geometry).
   const bool generalise = !args.no_generalize;
+  const std::string select =
+      !args.maps.empty() && !preset->mapped_select.empty() ? preset->mapped_select : preset->select;
   const fs::path general = W / "general.json";
   const fs::path active = W / "general_active.json";
   const fs::path relaxed = W / "relaxed.json";
@@ -397,7 +407,7 @@ int run_pipeline(const RunArgs& args) {
          std::vector<std::string> a = {
              "generalize", relaxed.string(), "--tests",         (W / "train.json").string(),
              "-o",         general.string(), "--active-output", active.string(),
-             "--select",   preset->select,   "--last-arc",      std::to_string(preset->last_arc)};
+             "--select",   select,           "--last-arc",      std::to_string(preset->last_arc)};
          const std::vector<std::string> rest = {
              "--population",     std::to_string(args.generalize_population),
              "--max-iterations", std::to_string(args.generalize_iterations),
@@ -431,55 +441,38 @@ int run_pipeline(const RunArgs& args) {
     if (eq == std::string::npos || eq == 0 || eq + 1 == m.size())
       throw InputError("--map " + m, "expected OLD=NEW object ids (e.g. 031_spoon=033_spatula)");
   }
-  stages.push_back(
-      {"map",
-       "map the strategy to another object (surface correspondence)",
-       [=] {
-         // The planning scene with the new objects in the old ones' places (same poses).
-         core::Json s = core::read_json_file(scene);
-         for (const std::string& m : args.maps) {
-           const auto eq = m.find('=');
-           const std::string from = m.substr(0, eq), to = m.substr(eq + 1);
-           bool found = false;
-           if (s.contains("objects")) {
-             for (core::Json& o : s["objects"]) {
-               if (o.value("object", "") == from) {
-                 o["object"] = to;
-                 found = true;
-               }
-             }
-           }
-           if (!found)
-             throw InputError(scene.string(), "--map " + m + ": the scene has no " + from);
-         }
-         // The scene's one path, the robot model, is relative to the scene's folder.
-         if (s.contains("robot") && s["robot"].contains("model") &&
-             s["robot"]["model"].is_string() &&
-             fs::path(s["robot"]["model"].get<std::string>()).is_relative()) {
-           s["robot"]["model"] =
-               fs::absolute(scene.parent_path() / s["robot"]["model"].get<std::string>())
-                   .lexically_normal()
-                   .string();
-         }
-         core::write_json_file_atomic(s, plan_scene);
-         std::vector<std::string> a = {"map", relaxed.string()};
-         for (const std::string& m : args.maps) {
-           a.push_back("--object");
-           a.push_back(m);
-         }
-         const std::vector<std::string> rest = {
-             "-o",       graph_for_plan.string(),         "--seed", seed, "--datasets", ds,
-             "--report", (W / "map_report.json").string()};
-         a.insert(a.end(), rest.begin(), rest.end());
-         if (args.map_drop_missing_labels) a.push_back("--drop-missing-labels");
-         return a;
-       },
-       {relaxed, scene},
-       {graph_for_plan},
-       W / "map_report.json",
-       {"relax"},
-       "",
-       args.maps.empty() ? "no --map given" : (plannable ? "" : no_scene)});
+  stages.push_back({"map",
+                    "map the strategy to another object (surface correspondence)",
+                    [=] {
+                      // `dexpbd map --scene` also writes the planning scene: the new objects with
+                      // their com frames where the old ones' were, settled on the table in Bullet.
+                      std::vector<std::string> a = {"map", relaxed.string()};
+                      for (const std::string& m : args.maps) {
+                        a.push_back("--object");
+                        a.push_back(m);
+                      }
+                      const std::vector<std::string> rest = {"-o",
+                                                             graph_for_plan.string(),
+                                                             "--seed",
+                                                             seed,
+                                                             "--datasets",
+                                                             ds,
+                                                             "--report",
+                                                             (W / "map_report.json").string(),
+                                                             "--scene",
+                                                             scene.string(),
+                                                             "--scene-output",
+                                                             plan_scene.string()};
+                      a.insert(a.end(), rest.begin(), rest.end());
+                      if (args.map_drop_missing_labels) a.push_back("--drop-missing-labels");
+                      return a;
+                    },
+                    {relaxed, scene},
+                    {graph_for_plan, plan_scene},
+                    W / "map_report.json",
+                    {"relax"},
+                    "",
+                    args.maps.empty() ? "no --map given" : (plannable ? "" : no_scene)});
   std::vector<std::string> plan_needs = {args.maps.empty() ? "relax" : "map"};
   if (generalise) plan_needs.push_back("generalize");
   std::vector<fs::path> plan_inputs = {graph_for_plan, plan_scene};
@@ -502,13 +495,15 @@ int run_pipeline(const RunArgs& args) {
              for (const core::Json& e : g.at(part))
                for (const core::Json& c : e.at("constraints")) ids.insert(c.at("id").get<int>());
            core::Json kept = core::Json::array();
-           for (const core::Json& id : core::read_json_file(active).at("active"))
+           // (A named copy: a range-for over a temporary's member would dangle.)
+           const core::Json generalised = core::read_json_file(active);
+           for (const core::Json& id : generalised.at("active"))
              if (ids.count(id.get<int>())) kept.push_back(id);
            active_for_plan = W / "mapped_active.json";
            core::write_json_file_atomic({{"active", kept}}, active_for_plan);
          }
          a.push_back(generalise ? "--active" : "--select");
-         a.push_back(generalise ? active_for_plan.string() : preset->select);
+         a.push_back(generalise ? active_for_plan.string() : select);
          return a;
        },
        plan_inputs,

@@ -144,9 +144,7 @@ GraphMappingResult map_strategy_graph(const constraints::StrategyGraph& graph,
     const auto it = by_instance.find(o.name);
     if (it == by_instance.end()) continue;
     const Substitution& s = subs[it->second];
-    const Eigen::Isometry3d X_O_com = s.old_object->frame("com").X_OF;
-    const Eigen::Isometry3d X_N_com = s.new_object->frame("com").X_OF;
-    for (Eigen::Isometry3d& X : o.X_WO_start) X = X * X_O_com * X_N_com.inverse();
+    for (Eigen::Isometry3d& X : o.X_WO_start) X = substituted_pose(X, *s.old_object, *s.new_object);
     o.object_id = s.new_id;
   }
 
@@ -182,13 +180,59 @@ GraphMappingResult map_strategy_graph(const constraints::StrategyGraph& graph,
   result.report["constraints_before"] = graph.num_constraints();
   result.report["constraints_after"] = result.graph.num_constraints();
   if (!result.graph.provenance.is_object()) result.graph.provenance = core::Json::object();
+  // Instances whose object was substituted, by this or an earlier mapping: their learned object
+  // constraints describe the old geometry (simulation validation skips those, docs/mapping.md).
+  core::Json instances = core::Json::object();
+  if (graph.provenance.contains("mapping") && graph.provenance["mapping"].is_object() &&
+      graph.provenance["mapping"].contains("instances") &&
+      graph.provenance["mapping"]["instances"].is_object())
+    instances = graph.provenance["mapping"]["instances"];
+  for (const Substitution& s : subs)
+    for (const std::string& i : s.instances)
+      instances[i] = instances.contains(i) ? instances[i].get<std::string>() + "=" + s.new_id
+                                           : s.old_id + "=" + s.new_id;
   result.graph.provenance["mapping"] = {{"substitutions", core::Json::array()},
+                                        {"instances", instances},
                                         {"method", to_string(options.correspondence.method)},
                                         {"seed", options.correspondence.seed},
                                         {"dropped_constraints", dropped}};
   for (const Substitution& s : subs)
     result.graph.provenance["mapping"]["substitutions"].push_back(s.old_id + "=" + s.new_id);
   constraints::validate(result.graph, where);
+  return result;
+}
+
+Eigen::Isometry3d substituted_pose(const Eigen::Isometry3d& X_WO,
+                                   const core::ObjectModel& old_object,
+                                   const core::ObjectModel& new_object) {
+  return X_WO * old_object.frame("com").X_OF * new_object.frame("com").X_OF.inverse();
+}
+
+SceneMappingResult map_scene(const core::Scene& scene,
+                             const std::vector<ObjectSubstitution>& substitutions,
+                             core::ObjectLibrary& objects, const std::string& where) {
+  SceneMappingResult result;
+  result.scene = scene;
+  for (const ObjectSubstitution& sub : substitutions) {
+    std::shared_ptr<const core::ObjectModel> old_object, new_object;
+    try {
+      old_object = objects.get(sub.old_id);
+      new_object = objects.get(sub.new_id);
+    } catch (const InputError& e) {
+      throw InputError(where + ": " + sub.old_id + "=" + sub.new_id, e.what());
+    }
+    bool found = false;
+    for (core::SceneObject& o : result.scene.objects) {
+      if (o.object != sub.old_id) continue;
+      o.object = sub.new_id;
+      o.X_WO = substituted_pose(o.X_WO, *old_object, *new_object);
+      result.substituted.push_back(o.name);
+      found = true;
+    }
+    if (!found)
+      throw InputError(where + ": " + sub.old_id + "=" + sub.new_id,
+                       "the scene has no instance of object '" + sub.old_id + "'");
+  }
   return result;
 }
 

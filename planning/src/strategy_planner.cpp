@@ -36,6 +36,24 @@ double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
+// The links rigidly attached to `link` (joined to it by fixed joints only; itself included):
+// one body in physics, so a contact the link may make, they may make too (the Allegro's
+// fingertip link_3.0_tip and its distal phalanx link_3.0).
+std::vector<int> rigidly_attached_links(const core::KinematicModel& robot, int link) {
+  const auto body_root = [&](int l) {
+    while (true) {
+      const int j = robot.links()[static_cast<std::size_t>(l)].parent_joint;
+      if (j < 0 || robot.joints()[static_cast<std::size_t>(j)].is_movable()) return l;
+      l = robot.joints()[static_cast<std::size_t>(j)].parent_link;
+    }
+  };
+  const int root = body_root(link);
+  std::vector<int> out;
+  for (int l = 0; l < robot.num_links(); ++l)
+    if (body_root(l) == root) out.push_back(l);
+  return out;
+}
+
 // "right.index_distal" -> ("right", "index_distal") when the prefix is one of the graph's hands.
 std::optional<std::pair<std::string, std::string>> hand_link_model(const StrategyGraph& graph,
                                                                    const std::string& model) {
@@ -314,7 +332,16 @@ class Planner {
     X_BA.translation() = pos->region.get_if<constraints::BoxRegion>()->center();
     const Eigen::Vector3d r = rot->region.get_if<constraints::BoxRegion>()->center();
     if (r.norm() > 0.0) X_BA.linear() = Eigen::AngleAxisd(r.norm(), r.normalized()).matrix();
-    return X_WB * X_BA * f.X_LF.inverse();
+    const Eigen::Isometry3d X = X_WB * X_BA * f.X_LF.inverse();
+    return options_.support_pivot ? on_support(object, before.X_WO.at(object), X) : X;
+  }
+
+  Eigen::Isometry3d on_support(const std::string& object, const Eigen::Isometry3d& X0,
+                               const Eigen::Isometry3d& X1) const {
+    const auto& table = world_.scene().table;
+    const auto model = world_.object_model(object);
+    if (!table || !model) return X1;
+    return keep_on_support(*model, *table, X0, X1, options_.support_tolerance);
   }
 
   // A goal contact of a hand link with an object the arc pushes, with the contact threshold
@@ -386,8 +413,12 @@ class Planner {
         if (h == nullptr) continue;
         const auto link = h->links.find(hl->second);
         if (link == h->links.end()) continue;
-        w.allowed.emplace_back(robot_.link_index(link->second), o);
-        w.allowed_names.emplace_back(link->second, o);
+        for (const int l : rigidly_attached_links(robot_, robot_.link_index(link->second))) {
+          const std::pair<int, std::string> pair(l, o);
+          if (std::find(w.allowed.begin(), w.allowed.end(), pair) != w.allowed.end()) continue;
+          w.allowed.push_back(pair);
+          w.allowed_names.emplace_back(robot_.links()[static_cast<std::size_t>(l)].name, o);
+        }
       }
     }
     // Start frames of the arc's and its target node's constraints, posed at the arc's start.
@@ -1382,6 +1413,7 @@ PlanningWorld::PlanningWorld(const StrategyGraph& graph, const core::Scene& scen
       constraints::ConstraintEvaluator::from_scene(robot_, *graph.embodiment.hand_map, scene,
                                                    objects, eo));
   world_ = core::build_collision_world(scene, objects);
+  for (const core::SceneObject& o : scene.objects) object_models_[o.name] = objects.get(o.object);
   q_start_ = robot_->neutral_configuration();
   for (const auto& [joint, value] : scene.robot->configuration) {
     const auto dof = robot_->find_dof(joint);
@@ -1391,6 +1423,45 @@ PlanningWorld::PlanningWorld(const StrategyGraph& graph, const core::Scene& scen
     }
     q_start_[*dof] = value;
   }
+}
+
+Eigen::Isometry3d keep_on_support(const core::ObjectModel& object, const core::SceneTable& table,
+                                  const Eigen::Isometry3d& X_WO0, const Eigen::Isometry3d& X_WO1,
+                                  double tolerance) {
+  const Eigen::Vector3d n = table.X_WT.linear().col(2);
+  const double top = n.dot(table.X_WT.translation());
+  std::vector<Eigen::Vector3d> v0;  // convex-piece vertices at X_WO0, in world
+  for (const auto& piece : object.convex_pieces)
+    for (const Eigen::Vector3d& p : piece->vertices) v0.push_back(X_WO0 * p);
+  if (v0.empty()) return X_WO1;
+  const auto lowest = [&](const Eigen::Isometry3d& M) {  // M: a world motion from X_WO0
+    double h = std::numeric_limits<double>::infinity();
+    for (const Eigen::Vector3d& p : v0) h = std::min(h, n.dot(M * p) - top);
+    return h;
+  };
+  const double h0 = lowest(Eigen::Isometry3d::Identity());
+  const Eigen::Isometry3d M1 = X_WO1 * X_WO0.inverse();
+  if (h0 > tolerance || std::abs(lowest(M1) - h0) <= tolerance) return X_WO1;
+  Eigen::Isometry3d best = X_WO1;
+  double best_h = -std::numeric_limits<double>::infinity();
+  for (const Eigen::Vector3d& pivot : v0) {
+    if (n.dot(pivot) - top > h0 + tolerance) continue;
+    Eigen::Isometry3d M = Eigen::Isometry3d::Identity();
+    M.linear() = M1.linear();
+    M.translation() = pivot - M1.linear() * pivot;
+    const double h = lowest(M);
+    if (h > best_h + 1e-9) {
+      best_h = h;
+      best = M * X_WO0;
+    }
+  }
+  return best;
+}
+
+std::shared_ptr<const core::ObjectModel> PlanningWorld::object_model(
+    const std::string& instance) const {
+  const auto it = object_models_.find(instance);
+  return it == object_models_.end() ? nullptr : it->second;
 }
 
 std::vector<int> hand_links(const core::KinematicModel& robot,

@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <set>
 #include <variant>
 
@@ -36,6 +37,42 @@ struct Pending {
   std::optional<int> force_link;
 };
 
+// Instances whose object `dexpbd map` substituted (graph provenance mapping.instances:
+// instance -> "OLD=NEW").
+std::map<std::string, std::string> mapped_instances(const constraints::StrategyGraph& graph) {
+  std::map<std::string, std::string> out;
+  const core::Json& p = graph.provenance;
+  if (!p.is_object() || !p.contains("mapping") || !p["mapping"].is_object() ||
+      !p["mapping"].contains("instances") || !p["mapping"]["instances"].is_object())
+    return out;
+  for (const auto& [instance, pair] : p["mapping"]["instances"].items())
+    if (pair.is_string()) out[instance] = pair.get<std::string>();
+  return out;
+}
+
+// The substituted instance a pose constraint between object frames describes the geometry of
+// (nullptr: none): every such constraint but the rotation of a labelled frame against its own
+// start, which a new object of other geometry can make alike (positions of its frames, relative
+// to the world, to the table or to contact frames transferred from the old surface, are the old
+// object's shape and place).
+const std::string* old_geometry(const PoseConstraint& c,
+                                const std::map<std::string, std::string>& mapped) {
+  const std::string* instance = nullptr;
+  for (const FrameRef* f : {&c.a, &c.b}) {
+    const bool object = f->kind == FrameRef::Kind::kObject && mapped.count(f->model);
+    const bool contact =
+        f->kind == FrameRef::Kind::kContact && (mapped.count(f->model) || mapped.count(f->frame));
+    if (object || contact)
+      instance = &mapped.find(mapped.count(f->model) ? f->model : f->frame)->first;
+  }
+  if (instance == nullptr) return nullptr;
+  const bool own_rotation = c.quantity == constraints::PoseQuantity::kOrientation &&
+                            c.a.kind == FrameRef::Kind::kObject &&
+                            c.b.kind == FrameRef::Kind::kObject && c.a.model == c.b.model &&
+                            c.a.frame == c.b.frame && c.a.start != c.b.start;
+  return own_rotation ? nullptr : instance;
+}
+
 }  // namespace
 
 std::string to_string(ConstraintClass c) {
@@ -67,6 +104,8 @@ Validation validate_run(const SimulatedRun& run, const planning::StrategyPlan& p
                                           std::to_string(plan.segments.size()));
   }
   Validation v;
+  const std::map<std::string, std::string> mapped =
+      options.skip_old_geometry ? mapped_instances(graph) : std::map<std::string, std::string>{};
   constraints::EvaluationData data(robot);
   const auto state_at = [&](int k) {
     WorldState s;
@@ -131,6 +170,14 @@ Validation validate_run(const SimulatedRun& run, const planning::StrategyPlan& p
             }
           }
           p.check.cls = on_robot ? ConstraintClass::kRobot : ConstraintClass::kObject;
+          if (!on_robot) {
+            if (const std::string* instance = old_geometry(*pc, mapped)) {
+              p.check.evaluated = false;
+              p.check.note = "describes the geometry of the object '" + *instance +
+                             "' was mapped from (" + mapped.at(*instance) +
+                             ", dexpbd map): not a constraint on the new object";
+            }
+          }
         } else if (const ContactConstraint* kc = std::get_if<ContactConstraint>(&c.value)) {
           p.check.cls = is_hand_link_model(graph, kc->a) || is_hand_link_model(graph, kc->b)
                             ? ConstraintClass::kRobot

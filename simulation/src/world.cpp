@@ -775,6 +775,9 @@ Eigen::Isometry3d World::object_pose(int i) const {
 Eigen::Vector3d World::object_velocity(int i) const {
   return eig(impl_->objects.at(i).body->getLinearVelocity());
 }
+Eigen::Vector3d World::object_angular_velocity(int i) const {
+  return eig(impl_->objects.at(i).body->getAngularVelocity());
+}
 void World::set_object_pose(int i, const Eigen::Isometry3d& X_WO) {
   Impl::Object& o = impl_->objects.at(i);
   const btTransform T = bt(Eigen::Isometry3d(X_WO * o.X_OC));

@@ -112,6 +112,25 @@ TEST(RunCli, RunsEveryStageKeepsUnchangedOnesAndRedoesFromAStage) {
   for (const char* stage : {"synth", "import", "learn", "relax", "problems"})
     EXPECT_EQ(s[stage], "cached") << stage;
   EXPECT_EQ(s["plan"], "ran");
+
+  // --map: the strategy mapped to the spatula (its missing 'bowl' label's constraints dropped),
+  // the planning scene with the spatula settled where the spoon was; planned with the hand
+  // frames relative to the transferred contact frame; validation skips the constraints that
+  // describe the spoon's geometry.
+  const CommandRun fifth = run(base + " --map 031_spoon=033_spatula --map-drop-missing-labels");
+  ASSERT_TRUE(fifth.exit_code == 0 || fifth.exit_code == 1) << fifth.output;
+  s = statuses(w);
+  for (const char* stage : {"synth", "import", "learn", "relax", "problems"})
+    EXPECT_EQ(s[stage], "cached") << stage;
+  EXPECT_EQ(s["map"], "ran") << fifth.output;
+  EXPECT_EQ(s["plan"], "ran") << fifth.output;
+  EXPECT_TRUE(s["execute"] == "ran" || s["execute"] == "failed") << s["execute"];
+  const json scene = read(w / "scene_mapped.json");
+  EXPECT_EQ(scene["objects"][0]["object"], "033_spatula");
+  EXPECT_NE(fifth.output.find("spoon<>right\\.index_distal"), std::string::npos) << fifth.output;
+  const json executed = read(w / "execute_report.json");
+  EXPECT_GT(executed["attempts"][0]["skipped"].get<int>(), 100);
+  EXPECT_GT(executed["attempts"][0]["object_constraints"].get<int>(), 0);
 }
 
 TEST(RunCli, BadInputNamesTheOptionOrFile) {

@@ -8,6 +8,8 @@
 #include "../test_util.hpp"
 #include "dexpbd/constraints/strategy_graph.hpp"
 #include "dexpbd/core/object.hpp"
+#include "dexpbd/core/scene.hpp"
+#include "dexpbd/mapping/graph_mapping.hpp"
 #include "dexpbd/mapping/surface.hpp"
 
 namespace fs = std::filesystem;
@@ -133,6 +135,52 @@ TEST_F(MapCli, BadSubstitutionsAreErrors) {
   EXPECT_EQ(r.exit_code, 2) << r.output;
   EXPECT_NE(r.output.find("no_such_object"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(dir_ / "x.json"));
+}
+
+// map_scene: the spoon instance becomes the spatula with its com frame where the spoon's was;
+// `dexpbd map --scene` writes that scene settled on the table (loadable from its new folder).
+TEST_F(MapCli, TheMappedSceneHasTheNewObjectWhereTheOldOneWas) {
+  core::ObjectLibrary objects(DEXPBD_DATASETS_DIR "/objects");
+  const core::Scene scene = core::load_scene(DEXPBD_DATASETS_DIR "/scenes/spoon_lift_synth.json");
+  const SceneMappingResult m = map_scene(scene, {{"031_spoon", "033_spatula"}}, objects, "here");
+  ASSERT_EQ(m.substituted.size(), 1u);
+  const core::SceneObject* o = m.scene.find_object("spoon");
+  ASSERT_NE(o, nullptr);
+  EXPECT_EQ(o->object, "033_spatula");
+  const Eigen::Isometry3d com_old =
+      scene.find_object("spoon")->X_WO * objects.get("031_spoon")->frame("com").X_OF;
+  const Eigen::Isometry3d com_new = o->X_WO * objects.get("033_spatula")->frame("com").X_OF;
+  EXPECT_TRUE(com_new.isApprox(com_old, 1e-12));
+  EXPECT_NE(test::error_of([&] {
+              map_scene(scene, {{"030_fork", "033_spatula"}}, objects, "here");
+            }).find("no instance of object '030_fork'"),
+            std::string::npos);
+  EXPECT_NE(test::error_of([&] {
+              map_scene(scene, {{"031_spoon", "no_such"}}, objects, "here");
+            }).find("no_such"),
+            std::string::npos);
+
+  const std::string scene_path = DEXPBD_DATASETS_DIR "/scenes/spoon_lift_synth.json";
+  auto r = run_dexpbd(
+      "map " + path("graph.json") + " --object 031_spoon=033_spatula --drop-missing-labels -o " +
+      path("m.json") + " --scene " + scene_path + " --scene-output " + path("scene.json") +
+      " --report " + path("scene_report.json") + " --datasets " DEXPBD_DATASETS_DIR);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const core::Scene out = core::load_scene(dir_ / "scene.json");
+  ASSERT_TRUE(out.robot.has_value());
+  EXPECT_TRUE(fs::exists(out.resolve(out.robot->model))) << out.robot->model;
+  EXPECT_EQ(out.find_object("spoon")->object, "033_spatula");
+  std::ifstream in(dir_ / "scene_report.json");
+  const auto report = nlohmann::json::parse(in);
+  ASSERT_EQ(report["scene"]["objects"].size(), 1u);
+  EXPECT_GT(report["scene"]["objects"][0]["lift_m"].get<double>(), 0.005);  // it was sunk
+  EXPECT_LT(report["scene"]["objects"][0]["settle_rotation_rad"].get<double>(), 0.15);
+  // --scene without --scene-output is an error.
+  r = run_dexpbd("map " + path("graph.json") +
+                 " --object 031_spoon=033_spatula --drop-missing-labels -o " + path("m2.json") +
+                 " --scene " + scene_path + " --datasets " DEXPBD_DATASETS_DIR);
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("go together"), std::string::npos) << r.output;
 }
 
 TEST_F(MapCli, CorrespondWritesAMapAndRejectsBadInput) {

@@ -798,5 +798,47 @@ TEST_F(StrategyPlanner, InputErrors) {
   EXPECT_THROW(plan_strategy(empty, *f().world, options(1)), InputError);
 }
 
+// keep_on_support (StrategyPlanningOptions::support_pivot): a bar 0.2 m long resting on the table,
+// predicted to turn by 0.1 rad about its own centre (one end would sink 10 mm into the table), is
+// turned by the same rotation about the bottom edge of that end instead; a prediction that
+// already turns about a support, or one within the tolerance, is kept.
+TEST(KeepOnSupport, APredictionSinkingIntoTheTableTurnsAboutTheSupportInstead) {
+  core::ObjectModel bar;
+  auto mesh = std::make_shared<core::TriangleMesh>();
+  for (int i = 0; i < 8; ++i)
+    mesh->vertices.emplace_back(i & 1 ? 0.1 : -0.1, i & 2 ? 0.01 : -0.01, i & 4 ? 0.02 : 0.0);
+  bar.convex_pieces = {mesh};
+  core::SceneTable table;
+  table.X_WT.translation() = Eigen::Vector3d(0.9, 0.0, 0.73);
+  Eigen::Isometry3d X0 = Eigen::Isometry3d::Identity();
+  X0.translation() = Eigen::Vector3d(0.8, 0.1, 0.73);  // its bottom face on the top
+  const auto lowest = [&](const Eigen::Isometry3d& X) {
+    double h = 1e9;
+    for (const Eigen::Vector3d& p : mesh->vertices) h = std::min(h, (X * p).z() - 0.73);
+    return h;
+  };
+  // Turning about +y by 0.1 rad about the centre of the bottom face: the +x end goes down.
+  Eigen::Isometry3d X1 = X0;
+  X1.linear() = Eigen::AngleAxisd(0.1, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  ASSERT_LT(lowest(X1), -0.009);
+  const Eigen::Isometry3d X = keep_on_support(bar, table, X0, X1, 0.003);
+  EXPECT_LT(Eigen::AngleAxisd(X.linear() * X1.linear().transpose()).angle(), 1e-12);
+  EXPECT_NEAR(lowest(X), 0.0, 1e-9);
+  // The pivot: the +x end's bottom edge stays where it was, the -x end rises.
+  const Eigen::Vector3d edge(0.1, -0.01, 0.0), other(-0.1, -0.01, 0.0);
+  EXPECT_LT((X * edge - X0 * edge).norm(), 1e-9);
+  EXPECT_NEAR((X * other).z() - 0.73, 0.2 * std::sin(0.1), 1e-9);
+  // Already about the support: kept as it is; and a small sink within the tolerance too.
+  EXPECT_TRUE(keep_on_support(bar, table, X0, X, 0.003).isApprox(X, 1e-12));
+  Eigen::Isometry3d small = X0;
+  small.translation().z() -= 0.002;
+  EXPECT_TRUE(keep_on_support(bar, table, X0, small, 0.003).isApprox(small, 1e-12));
+  // An object not resting on the table (5 mm above it) is not the rule's business.
+  Eigen::Isometry3d up = X0, up1 = X1;
+  up.translation().z() += 0.005;
+  up1.translation().z() += 0.005;
+  EXPECT_TRUE(keep_on_support(bar, table, up, up1, 0.003).isApprox(up1, 1e-12));
+}
+
 }  // namespace
 }  // namespace dexpbd::planning

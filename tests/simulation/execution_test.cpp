@@ -227,6 +227,41 @@ TEST(Validation, FlagsViolatedPositionConstraint) {
   only.plan_constraints_only = true;
   EXPECT_TRUE(
       validate_run(run, plan, g, ev, f.table, Eigen::Isometry3d::Identity(), only).checks.empty());
+
+  // The same graph mapped to another object (dexpbd map's provenance): the positions of the
+  // cube's frame are the old object's geometry and are skipped with a note; the rotation of the
+  // frame against its own start is evaluated (and holds: the cube rests).
+  constraints::TaskConstraint turn;
+  turn.id = 4;
+  {
+    constraints::PoseConstraint p;
+    p.quantity = constraints::PoseQuantity::kOrientation;
+    p.a.kind = p.b.kind = constraints::FrameRef::Kind::kObject;
+    p.a.model = p.b.model = "cube";
+    p.a.frame = p.b.frame = "origin";
+    p.b.start = true;
+    p.region = constraints::BoxRegion(Eigen::Vector3d::Zero(), Eigen::Matrix3d::Identity(),
+                                      Eigen::Vector3d::Constant(0.01));
+    turn.value = p;
+  }
+  g.nodes[1].constraints.push_back(turn);
+  g.provenance["mapping"]["instances"] = {{"cube", "old_cube=cube"}};
+  const Validation mapped = validate_run(run, plan, g, ev, f.table, Eigen::Isometry3d::Identity());
+  EXPECT_TRUE(mapped.success);
+  EXPECT_EQ(mapped.skipped, 3);
+  EXPECT_EQ(mapped.object_constraints, 1);
+  for (const ConstraintCheck& c : mapped.checks) {
+    EXPECT_EQ(c.evaluated, c.id == 4) << c.name;
+    if (c.id != 4) {
+      EXPECT_NE(c.note.find("old_cube=cube"), std::string::npos) << c.note;
+    }
+  }
+  ValidationOptions all;
+  all.skip_old_geometry = false;
+  const Validation kept =
+      validate_run(run, plan, g, ev, f.table, Eigen::Isometry3d::Identity(), all);
+  EXPECT_EQ(kept.skipped, 0);
+  EXPECT_EQ(kept.object_violated, 1);
 }
 
 // The press guard stops a press once its object has made the predicted motion. Here the

@@ -9,6 +9,7 @@
 
 #include "dexpbd/constraints/strategy_graph.hpp"
 #include "dexpbd/core/object.hpp"
+#include "dexpbd/core/scene.hpp"
 #include "dexpbd/mapping/transfer.hpp"
 
 namespace dexpbd::mapping {
@@ -38,5 +39,23 @@ GraphMappingResult map_strategy_graph(const constraints::StrategyGraph& graph,
                                       const std::vector<ObjectSubstitution>& substitutions,
                                       core::ObjectLibrary& objects,
                                       const GraphMappingOptions& options, const std::string& where);
+
+/// The pose of a substituted object: the new object's com frame where the old one's was,
+/// X_WN = X_WO X_O,com X_N,com^-1 (the rule for the graph's start poses and for scenes).
+Eigen::Isometry3d substituted_pose(const Eigen::Isometry3d& X_WO,
+                                   const core::ObjectModel& old_object,
+                                   const core::ObjectModel& new_object);
+
+struct SceneMappingResult {
+  core::Scene scene;
+  std::vector<std::string> substituted;  ///< instance names whose object changed
+};
+
+/// The scene with every instance of an old object id given the new id and substituted_pose.
+/// InputError naming `where` when an old id has no instance in the scene or a new id is
+/// unknown. The poses are not at rest in general (simulation::settle_objects).
+SceneMappingResult map_scene(const core::Scene& scene,
+                             const std::vector<ObjectSubstitution>& substitutions,
+                             core::ObjectLibrary& objects, const std::string& where);
 
 }  // namespace dexpbd::mapping

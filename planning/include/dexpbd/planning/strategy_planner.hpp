@@ -71,9 +71,12 @@ class PlanningWorld {
   const core::CollisionWorld& collision_world() const { return world_; }
   /// The scene's start configuration (neutral + the scene's named joint values).
   const Eigen::VectorXd& q_start() const { return q_start_; }
+  /// The library model of a scene object instance; nullptr for an unknown name.
+  std::shared_ptr<const core::ObjectModel> object_model(const std::string& instance) const;
 
  private:
   core::Scene scene_;
+  std::map<std::string, std::shared_ptr<const core::ObjectModel>> object_models_;
   std::shared_ptr<const core::KinematicModel> robot_;
   std::shared_ptr<const core::CollisionModel> collision_;
   std::unique_ptr<constraints::ConstraintEvaluator> evaluator_;
@@ -106,6 +109,13 @@ struct StrategyPlanningOptions {
   bool repair_colliding_goals = true;
   /// Predict pushed objects' poses at the target node from the node's constraints.
   bool predict_object_motion = true;
+  /// A pushed object resting on the table whose predicted pose sinks into the table or lifts off
+  /// it by more than support_tolerance [m] (its lowest convex-piece vertex against the start's:
+  /// the demonstrated displacement of a frame of another object's geometry, after `dexpbd map`)
+  /// keeps the predicted rotation but turns about the start support that keeps every vertex
+  /// above the table: the pivot of a see-saw (docs/strategy_planning.md, "Pushes").
+  bool support_pivot = true;
+  double support_tolerance = 0.003;
   /// Goal contacts with an object the arc pushes must come within this distance of the object at
   /// its predicted pose [m] (0: the contact's own threshold). A press ends where the link stops:
   /// a fingertip anywhere within the 5 mm contact threshold of the predicted, already turned
@@ -153,7 +163,8 @@ struct StrategyPlanningOptions {
   /// `spoon<>right.index_distal`: the mean contact point in the object's frame) before keeping
   /// the clearance, when the graph has that frame: centring the fingertip *frame* misses the
   /// demonstrated point of application by the difference of the human and robot fingertips
-  /// (~9 mm on the spoon, where a press beside the centre line rolls the spoon the other way).
+  /// (3-17 mm, mean 10 mm, on the spoon, where a press beside the centre line rolls the spoon
+  /// the other way).
   /// A goal whose slide does not get within 3 mm of the point is kept unslid.
   bool place_touch_contacts = true;
   /// Turns the seven push rules above off (pushes planned like any contact; for comparison,
@@ -263,6 +274,15 @@ struct StrategyPlan {
 
 /// The robot links of one hand: its palm link and every link moved by one of its finger dofs
 /// (mapped or not). A held object may touch them.
+/// The support_pivot rule (StrategyPlanningOptions::support_pivot) for an object resting on
+/// `table` at X_WO0 and predicted at X_WO1: X_WO1 itself when the object's lowest convex-piece
+/// vertex is then within `tolerance` [m] of its height at X_WO0 (or it does not rest on the
+/// table: lowest vertex higher than `tolerance`); otherwise the rotation X_WO1 X_WO0^-1 about
+/// the vertex within `tolerance` of the lowest one that leaves every vertex highest.
+Eigen::Isometry3d keep_on_support(const core::ObjectModel& object, const core::SceneTable& table,
+                                  const Eigen::Isometry3d& X_WO0, const Eigen::Isometry3d& X_WO1,
+                                  double tolerance);
+
 std::vector<int> hand_links(const core::KinematicModel& robot,
                             const core::HandCorrespondence& hand);
 

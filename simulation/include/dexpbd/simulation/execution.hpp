@@ -136,6 +136,12 @@ struct ValidationOptions {
   double arc_check_step = 0.01;
   /// A constraint holds when its distance is <= tolerance [m or rad].
   double tolerance = 0.0;
+  /// In a graph mapped to new objects (`dexpbd map`: provenance mapping.instances), object
+  /// constraints on a substituted instance's frames are skipped (with a note) except contacts
+  /// and the rotation of a labelled frame against its own start: the others (positions of its
+  /// frames, against the world, the table or contact frames transferred from the old surface)
+  /// describe the old object's geometry (docs/simulation.md, "Validation").
+  bool skip_old_geometry = true;
 };
 
 /// One constraint on the simulated run.

@@ -132,8 +132,9 @@ class World {
   int num_objects() const;
   const std::string& object_name(int i) const;
   std::optional<int> find_object(const std::string& name) const;
-  Eigen::Isometry3d object_pose(int i) const;    ///< X_WO
-  Eigen::Vector3d object_velocity(int i) const;  ///< linear velocity of the centre of mass
+  Eigen::Isometry3d object_pose(int i) const;            ///< X_WO
+  Eigen::Vector3d object_velocity(int i) const;          ///< linear velocity of the centre of mass
+  Eigen::Vector3d object_angular_velocity(int i) const;  ///< [rad/s], world axes
   void set_object_pose(int i, const Eigen::Isometry3d& X_WO);  ///< also zeroes its velocity
 
   /// Contact points of the last step (every manifold point with distance <= 0 or a normal
