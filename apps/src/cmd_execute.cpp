@@ -31,6 +31,7 @@ struct ExecuteArgs {
   std::string datasets;
   bool realtime = false;
   bool no_press_guard = false;
+  bool guard_searched_pushes = false;
   std::uint64_t seed = 0;  // 0: the plan's seed + 1 for the first replan
   int max_attempts = 3;
   int record_every = 10;  // 100 Hz samples of the 1 kHz physics (~4 MB per 16 s run)
@@ -134,6 +135,7 @@ int run_execute(const ExecuteArgs& args) {
   eo.velocity_scale = args.velocity_scale;
   eo.realtime = args.realtime;
   eo.press_guard = !args.no_press_guard;
+  eo.guard_searched_pushes = args.guard_searched_pushes;
   simulation::ValidationOptions vo;
   vo.tolerance = args.tolerance;
   vo.arc_check_step = args.arc_check_step;
@@ -250,7 +252,8 @@ int run_execute(const ExecuteArgs& args) {
                        {"plan_constraints_only", args.plan_constraints_only},
                        {"max_attempts", args.max_attempts},
                        {"realtime", args.realtime},
-                       {"press_guard", !args.no_press_guard}};
+                       {"press_guard", !args.no_press_guard},
+                       {"guard_searched_pushes", args.guard_searched_pushes}};
   write_report(args.report, "execute", report);
   return success ? kExitOk : kExitFailure;
 }
@@ -280,6 +283,9 @@ void register_execute(CLI::App& app, CommandBody& slot) {
   cmd->add_flag("--no-press-guard", args->no_press_guard,
                 "Run every press to its last waypoint (default: a press stops once the pushed "
                 "object has made its predicted motion)");
+  cmd->add_flag("--guard-searched-pushes", args->guard_searched_pushes,
+                "Also guard pushes planned by goal sampling and tree search (default: only "
+                "presses planned as riding with the object)");
   cmd->add_option("--seed", args->seed, "Seed of the first replan (default: the plan's seed + 1)");
   cmd->add_option("--max-attempts", args->max_attempts,
                   "Executions at most (the plan, then replans)")

@@ -137,9 +137,11 @@ SimulatedRun execute_plan(const planning::StrategyPlan& plan, const WorldDescrip
   d.q = plan.segments.front().waypoints.front();
   World world(d, options.world);
   if (options.press_guard) {
-    for (std::size_t i = 0; i < plan.segments.size(); ++i) {
-      if (plan.segments[i].press) paths[i].stop = press_guard(plan.segments[i], world);
-    }
+    // Presses riding with the object, and with guard_searched_pushes the pushes planned by
+    // goal sampling and the tree search (segments predicting no free object's motion get none).
+    for (std::size_t i = 0; i < plan.segments.size(); ++i)
+      if (plan.segments[i].press || options.guard_searched_pushes)
+        paths[i].stop = press_guard(plan.segments[i], world);
   }
   return execute_paths(world, paths, options, &plan.segments, progress);
 }

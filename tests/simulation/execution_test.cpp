@@ -286,6 +286,7 @@ TEST(Execution, PressGuardStopsWhenTheObjectMadeItsPredictedMotion) {
   planning::PlanSegment back = press;
   back.press = false;
   back.arc = 1;
+  back.X_WO_after = back.X_WO;  // no motion predicted: no guard
   back.waypoints = {q1, f.description.q};
   plan.segments = {press, back};
   ExecutionOptions o;
@@ -309,6 +310,16 @@ TEST(Execution, PressGuardStopsWhenTheObjectMadeItsPredictedMotion) {
   EXPECT_LT((first1.q_ref - last0.q_ref).cwiseAbs().maxCoeff(), 1e-3);
   EXPECT_GT((last0.q_ref - q1).cwiseAbs().maxCoeff(), 0.1);  // far from the press's end
   EXPECT_LT((guarded.samples.back().q_ref - f.description.q).cwiseAbs().maxCoeff(), 1e-9);
+  // A push the tree search planned (not a press riding with the object): guarded with
+  // guard_searched_pushes only.
+  plan.segments[0].press = false;
+  EXPECT_FALSE(execute_plan(plan, f.description, o).segments[0].stopped_early);
+  o.guard_searched_pushes = true;
+  const SimulatedRun searched = execute_plan(plan, f.description, o);
+  EXPECT_TRUE(searched.segments[0].stopped_early);
+  EXPECT_NEAR(searched.segments[0].t_motion_end - searched.segments[0].t_begin, fall_time, 0.005);
+  o.guard_searched_pushes = false;
+  plan.segments[0].press = true;
   o.press_guard = false;
   const SimulatedRun full = execute_plan(plan, f.description, o);
   EXPECT_FALSE(full.segments[0].stopped_early);

@@ -56,6 +56,11 @@ struct ExecutionOptions {
   /// made the motion the plan predicted for it (object-pose feedback, as the teacher's eyes;
   /// docs/simulation.md, "Press guard"); off: every press runs to its last waypoint.
   bool press_guard = true;
+  /// The guard also for pushes the tree search planned (segments not marked `press` whose plan
+  /// predicts a free object's motion). Off by default: measured on the spoon it passes one more
+  /// of 20 plan seeds, on the spatula's `dexpbd run --map` it stops the push 0.002 rad short of
+  /// the taught rotation (docs/simulation.md, item 10).
+  bool guard_searched_pushes = false;
 };
 
 /// One recorded instant.
